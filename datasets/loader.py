@@ -2,8 +2,9 @@
 
 :func:`find_inputs` expands folders into the inputs they hold (sessions and
 videos), :func:`load_source` reads one path into sessions, and
-:func:`load_sessions` reads many and adds labels. Videos are found but not
-loaded here: they go through the camera path.
+:func:`load_sessions` reads many and adds labels: the one way the commands,
+the pipeline and a notebook load their inputs. Videos are found but not
+loaded here: they go through the camera path, which the caller passes in.
 
 What a path may be:
 
@@ -26,7 +27,8 @@ from __future__ import annotations
 
 import os
 import re
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import replace
 from pathlib import Path
 
 from datasets.errors import DatasetError
@@ -168,22 +170,52 @@ def _read_single_log(path: Path) -> Session:
 
 
 def load_sessions(
-    paths: Iterable[_Path], labels: Mapping[str, str] | None = None
+    paths: Iterable[_Path],
+    labels: Mapping[str, str] | None = None,
+    *,
+    videos: Callable[[Path], Session] | None = None,
+    progress: Callable[[list[Path]], Iterable[Path]] | None = None,
+    named_by_input: bool = False,
 ) -> list[Session]:
-    """Load every non-video input of ``paths`` and add ``labels`` to each session.
+    """Load every input of ``paths`` (folders expanded) and add ``labels`` to each session.
 
     Parameters
     ----------
     paths : iterable of path-like
+        As :func:`find_inputs`.
     labels : mapping of str to str, optional
         Extra labels (``--label k=v``), overriding the sessions' own.
+    videos : callable, optional
+        How a video becomes a session (the camera path, which this package
+        does not hold); without it videos are skipped.
+    progress : callable, optional
+        Wraps the list of inputs found before they are read one by one (a
+        progress bar); the library itself prints nothing.
+    named_by_input : bool
+        Name each session after the input it came from (``path``, or
+        ``path:name`` when the input holds several), so that the messages of
+        later steps name the file.
+
+    Returns
+    -------
+    list of Session
+        In input order.
 
     Raises
     ------
     DatasetError
-        As :func:`load_source`.
+        As :func:`find_inputs` and :func:`load_source`.
     """
-    sessions = [s for p in find_inputs(paths) if not is_video(p) for s in load_source(p)]
+    found = find_inputs(paths)
+    if videos is None:
+        found = [p for p in found if not is_video(p)]
+    sessions: list[Session] = []
+    for path in progress(found) if progress is not None else found:
+        loaded = [videos(path)] if videos is not None and is_video(path) else load_source(path)
+        if named_by_input:
+            loaded = [replace(s, name=str(path) if len(loaded) == 1 else f"{path}:{s.name}")
+                      for s in loaded]
+        sessions.extend(loaded)
     if labels:
         sessions = [s.with_labels(labels) for s in sessions]
     return sessions

@@ -31,6 +31,7 @@ import numpy as np
 from datasets.errors import DatasetError, PrehensionError
 
 if TYPE_CHECKING:
+    from datasets.session import Session
     from prehension.parallel import Workers
 
 #: The errors that mean "the input was wrong" (exit code 1), not a bug: the
@@ -323,6 +324,38 @@ def workers_option(command: F) -> F:
         help="Worker processes (0: one per core); results are identical and in input order.",
     )(wrapper)
     return wrapper  # type: ignore[return-value]
+
+
+#: What a session input may be, for the "no session found" message.
+INPUTS_HELP = ".mcap files, raw session folders, .traj files, Liberty logs or folders of them"
+
+
+def session_paths(inputs: Sequence[str | os.PathLike[str]]) -> list[Path]:
+    """The session inputs (folders expanded, videos skipped), in order.
+
+    Raises
+    ------
+    DatasetError
+        When there is none.
+    """
+    from datasets.loader import find_inputs, is_video
+
+    paths = [p for p in find_inputs(inputs) if not is_video(p)]
+    if not paths:
+        raise DatasetError(f"{', '.join(map(str, inputs))}: no session found; "
+                           f"expected {INPUTS_HELP}")
+    return paths
+
+
+def read_sessions(inputs: Sequence[str | os.PathLike[str]],
+                  labels: Mapping[str, str] | None = None, *,
+                  named_by_input: bool = False) -> list[Session]:
+    """Every session of the inputs (:func:`datasets.loader.load_sessions`), with
+    ``labels`` added and a progress bar on a terminal; at least one."""
+    from datasets.loader import load_sessions
+
+    return load_sessions(session_paths(inputs), labels, named_by_input=named_by_input,
+                         progress=lambda paths: progress(paths, "Reading"))
 
 
 @dataclass(frozen=True)

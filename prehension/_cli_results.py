@@ -22,9 +22,10 @@ from prehension._cli_common import (
     label_option,
     overwrite_option,
     progress,
+    read_sessions,
     workers_option,
 )
-from prehension.cli_recognise import FOLDS, _load
+from prehension.cli_recognise import FOLDS
 
 if TYPE_CHECKING:
     from prehension.parallel import Workers
@@ -122,7 +123,7 @@ def report(data: tuple[str, ...], target: str, out: Path, folds: str, method: st
 
     plan = OutputPlan(overwrite=overwrite, inputs=data)
     plan.add(out / "index.html")  # checked now: the figures' names come with the page
-    sessions = _load(data, labels)
+    sessions = read_sessions(data, labels)
     command = " ".join(["prehension report", *data, "--target", target, "--folds", folds,
                         "--method", method, *[f"--label {k}={v}" for k, v in labels.items()]])
     page = build_report(sessions, target, folds=folds, method=method, command=command,

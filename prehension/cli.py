@@ -13,13 +13,12 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import click
-import numpy as np
 
 from datasets.errors import DatasetError
 from datasets.output import OutputPlan
@@ -37,6 +36,8 @@ from prehension._cli_common import (
     overwrite_option,
     plain,
     progress,
+    read_sessions,
+    session_paths,
     stream_paths,
     workers_option,
 )
@@ -55,7 +56,6 @@ SIMULATED_START = "2026-01-05T09:00:00Z"
 #: Sub-folder of ``simulate OUT`` that holds the videos of ``--video``.
 VIDEO_FOLDER = "video"
 
-_INPUTS_HELP = ".mcap files, raw session folders, .traj files, Liberty logs or folders of them"
 #: An input path on the command line: one that does not exist is a usage error (exit 2).
 INPUT_PATH = click.Path(exists=True)
 
@@ -93,25 +93,6 @@ def main() -> None:
 
 
 # ------------------------------------------------------------------ helpers
-def _session_paths(inputs: Sequence[str]) -> list[Path]:
-    """The session inputs (folders expanded, videos skipped), in order."""
-    from datasets.loader import find_inputs, is_video
-
-    paths = [p for p in find_inputs(inputs) if not is_video(p)]
-    if not paths:
-        raise DatasetError(f"{', '.join(inputs)}: no session found; expected {_INPUTS_HELP}")
-    return paths
-
-
-def _sessions(inputs: Sequence[str]) -> Iterator[tuple[Path, Session]]:
-    """Every session the inputs hold (folders expanded, videos skipped), with its path."""
-    from datasets.loader import load_source
-
-    for path in progress(_session_paths(inputs), "Reading"):
-        for session in load_source(path):
-            yield path, session
-
-
 def _fmt_rate(rate: float) -> str:
     return f"{rate:g} Hz"
 
@@ -219,7 +200,7 @@ def import_(sources: tuple[str, ...], out: Path, labels: dict[str, str], overwri
     from datasets.mcap_io import write_session_mcap
 
     # a folder that is not itself a session stands for the sessions inside it
-    paths = _session_paths(sources)
+    paths = session_paths(sources)
     single = len(paths) == 1 and len(sources) == 1 and Path(sources[0]) == paths[0]
     targets = output_targets(out, [source_name(p) for p in paths], single, paths)
     plan = OutputPlan(overwrite=overwrite, inputs=[*sources, *paths])
@@ -261,7 +242,7 @@ def inspect(inputs: tuple[str, ...], as_json: bool, workers: Workers) -> None:
     SESSION: .mcap files, raw session folders, .traj files, Liberty logs or
     folders of them.
     """
-    for path, summaries in map_paths(_summaries, _session_paths(inputs), workers, "Reading"):
+    for path, summaries in map_paths(_summaries, session_paths(inputs), workers, "Reading"):
         for name, summary in summaries:
             _print_summary(path, name, summary, as_json)
 
@@ -315,7 +296,7 @@ def segment(inputs: tuple[str, ...], out: Path | None, overwrite: bool, as_json:
     frame, that of its .traj.res ground truth). With -o, every session is
     segmented before anything is written: one bad input leaves no output.
     """
-    paths = _session_paths(inputs)
+    paths = session_paths(inputs)
     done = [(path, name, result) for path, segmented in
             map_paths(_segmentations, paths, workers, "Segmenting")
             for name, result in segmented]
@@ -399,28 +380,14 @@ def generalize(inputs: tuple[str, ...], target: str, out: Path, n_points: int,
     OUT holds {"target", "classes": {label: {"n_trials", "points" [[x, y, z],
     ...], "features", "support"}}}, in the sessions' frame and metres.
     """
-    from tasks.generalize import GeneralizeConfig
-    from tasks.generalize import generalize as general_trajectory
-    from tasks.phases import check_hand_tracker
+    from prehension import pipeline
 
     plan = OutputPlan(overwrite=overwrite, inputs=inputs)
     plan.add(out)
-    groups: dict[str, list[Session]] = {}
-    for path, session in _sessions(inputs):
-        value = session.label(target)
-        if value is None:
-            raise DatasetError(f"{path}: no {target!r} label; expected labelled sessions "
-                               f"(add one with prehension import --label {target}=...)")
-        check_hand_tracker(replace(session, name=str(path)), "a general trajectory")
-        groups.setdefault(value, []).append(session)
-    config = GeneralizeConfig(n_points=n_points)
-    classes: dict[str, Any] = {}
-    for value, sessions in sorted(groups.items()):
-        trajectories = [s.tracker.hand_position() for s in sessions if s.tracker is not None]
-        general = general_trajectory(trajectories, config=config, center=_center(sessions),
-                                     vertical=_vertical(sessions))
-        classes[value] = {"n_trials": general.n_trials, "points": general.points,
-                          "features": list(general.label_names), "support": general.support}
+    sessions = read_sessions(inputs, named_by_input=True)  # the messages name the file
+    classes = {value: {"n_trials": g.n_trials, "points": g.points,
+                       "features": list(g.label_names), "support": g.support}
+               for value, g in pipeline.general_trajectories(sessions, target, n_points).items()}
     document = {"target": target, "classes": classes}
     text = json.dumps(plain(document), allow_nan=False) + "\n"
     with plan:
@@ -431,31 +398,6 @@ def generalize(inputs: tuple[str, ...], target: str, out: Path, n_points: int,
     for value, entry in classes.items():
         click.echo(f"{value}: {entry['n_trials']} trials -> {n_points} points")
     click.echo(f"wrote {out}")
-
-
-def _center(sessions: Sequence[Session]) -> np.ndarray:
-    """Where the object is, for the 3D curvature: the mean of what each session knows
-    (its object position, its object station's first sample, else its hand's mean)."""
-    centres = []
-    for s in sessions:
-        assert s.tracker is not None
-        if s.object_position is not None:
-            centres.append(s.object_position)
-        elif s.tracker.has("object"):
-            centres.append(s.tracker.position("object")[0])
-        else:
-            centres.append(s.tracker.hand_position().mean(axis=0))
-    return np.mean(centres, axis=0)
-
-
-def _vertical(sessions: Sequence[Session]) -> np.ndarray:
-    """Up: z in the session frame; estimated from the contacts in a file's own frame."""
-    if all(s.tracker is not None and s.tracker.frame == "session" for s in sessions):
-        return np.array([0.0, 0.0, 1.0])
-    from tasks.kinematic_phases import estimate_up
-
-    return estimate_up([(s.tracker.t, s.tracker.hand_position())
-                        for s in sessions if s.tracker is not None])
 
 
 from prehension import _cli_camera, _cli_results, cli_recognise  # noqa: E402

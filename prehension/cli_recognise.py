@@ -24,6 +24,7 @@ from prehension._cli_common import (
     map_paths,
     overwrite_option,
     progress,
+    read_sessions,
     workers_option,
 )
 from prehension._cli_files import output_targets, source_name
@@ -56,19 +57,6 @@ _STEPS = click.option(
 )
 
 
-def _load(inputs: Sequence[str], labels: dict[str, str]) -> list[Session]:
-    from datasets.loader import find_inputs, is_video, load_source
-
-    paths = [p for p in find_inputs(inputs) if not is_video(p)]
-    if not paths:
-        raise DatasetError(f"{', '.join(inputs)}: no session found (expected .mcap files, raw "
-                           "session folders, .traj files or folders of them)")
-    sessions: list[Session] = []
-    for path in progress(paths, "Reading"):
-        sessions.extend(load_source(path))
-    return [s.with_labels(labels) for s in sessions] if labels else sessions
-
-
 def _steps(method: str, steps: str | None) -> pipeline.StepConfig:
     from prehension import pipeline
 
@@ -93,7 +81,7 @@ def train(data: tuple[str, ...], target: str, model_path: str, method: str, step
 
     plan = OutputPlan(overwrite=overwrite, inputs=data)
     plan.add(model_path)
-    sessions = _load(data, labels)
+    sessions = read_sessions(data, labels)
     started = time.perf_counter()
     model = pipeline.train(sessions, target, method=method, steps=_steps(method, steps),
                            progress=lambda items, label, total: progress(items, label, total))
@@ -284,7 +272,7 @@ def evaluate(data: tuple[str, ...], target: str, folds: str, method: str, steps:
     """Cross-validation: accuracy, confusion, early recognition, and a 1-NN peer baseline."""
     from prehension import evaluation
 
-    sessions = _load(data, labels)
+    sessions = read_sessions(data, labels)
     result = evaluation.evaluate(sessions, target, folds=folds, method=method,
                                  steps=_steps(method, steps),
                                  progress=lambda items, label, total: progress(items, label, total),

@@ -17,15 +17,17 @@ import numpy as np
 
 from datasets.derived import CameraModel
 from datasets.errors import DatasetError
-from datasets.loader import find_inputs, is_video, load_source
+from datasets.loader import load_sessions
 from datasets.recording_time import dated_by_file
 from datasets.session import TARGETS, Session
 from fusion.errors import FusionError, ModelMismatchError  # noqa: F401  (re-exported for the CLI)
 from fusion.model_file import load_model, save_model
 from fusion.recogniser import RecogniserConfig, TaskRecogniser, paper_config
 from fusion.recognition import Recognition
+from tasks.generalize import GeneralizeConfig, GeneralTrajectory, generalize_sessions
 from tasks.grasp_types import GraspTypeModel
 from tasks.kinematic_phases import OnlineStopConfig
+from tasks.phases import check_hand_tracker
 from tasks.steps import StepConfig, StepFeatures, extract_steps, hand_trajectory
 
 #: Glove frames (at most, evenly spaced) the grasp types are learned from.
@@ -50,15 +52,8 @@ def load(
     and become sessions with a camera stream; ``object_image`` is the template
     of the object to locate in them.
     """
-    sessions: list[Session] = []
-    for path in find_inputs(paths):
-        if is_video(path):
-            sessions.append(track_session(path, object_image=object_image))
-        else:
-            sessions.extend(load_source(path))
-    if labels:
-        sessions = [s.with_labels(labels) for s in sessions]
-    return sessions
+    return load_sessions(paths, labels,
+                         videos=lambda video: track_session(video, object_image=object_image))
 
 
 def track_session(
@@ -246,6 +241,33 @@ def train(
     return Model(learner, config, grasp_model, len(sessions))
 
 
+def general_trajectories(
+    sessions: Sequence[Session], target: str, n_points: int = 50
+) -> dict[str, GeneralTrajectory]:
+    """The general hand trajectory of each class of ``target`` (003 §4.2-4.4),
+    by class in sorted order (:func:`tasks.generalize.generalize_sessions`).
+
+    Raises
+    ------
+    DatasetError
+        When a session has no ``target`` label (the message names it).
+    MissingStream
+        When a session has no hand trajectory.
+    TaskError
+        As :func:`tasks.generalize.generalize_sessions`.
+    """
+    groups: dict[str, list[Session]] = {}
+    for session in sessions:
+        value = session.label(target)
+        if value is None:
+            raise DatasetError(f"{session.name}: no {target!r} label; expected labelled "
+                               f"sessions (add one with prehension import --label {target}=...)")
+        check_hand_tracker(session, "a general trajectory")
+        groups.setdefault(value, []).append(session)
+    config = GeneralizeConfig(n_points=n_points)
+    return {value: generalize_sessions(group, config) for value, group in sorted(groups.items())}
+
+
 # -- classification -------------------------------------------------------------------
 @dataclass(frozen=True)
 class Classification:
@@ -315,7 +337,6 @@ def session_start(session: Session) -> float:
 
 __all__ = [
     "TARGETS", "Classification", "Model", "ModelMismatchError", "StepConfig", "camera_session",
-    "check_target", "classify", "load", "recogniser_config", "seen_until", "session_start",
-    "step_config",
-    "track_session", "train",
+    "check_target", "classify", "general_trajectories", "load", "recogniser_config",
+    "seen_until", "session_start", "step_config", "track_session", "train",
 ]

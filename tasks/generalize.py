@@ -38,9 +38,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tasks._checks import check_length, check_points
+from datasets.session import Session
+from tasks._checks import check_hand_tracker, check_length, check_points
 from tasks.curvature import CURVATURE_3D, DEFAULT_TOLERANCE, curvature_3d
 from tasks.errors import TaskError
+from tasks.kinematic_phases import estimate_up
 from tasks.preprocess import arc_length, resample_by_arc_length
 
 #: Polynomial degree of 003 eq. 4 (quadratic).
@@ -219,3 +221,62 @@ def generalize(
         feature_points=feature_points,
         n_trials=len(positions),
     )
+
+
+def generalize_sessions(
+    sessions: Sequence[Session], config: GeneralizeConfig | None = None
+) -> GeneralTrajectory:
+    """General trajectory of the hand over a set of sessions of one task.
+
+    The 3D curvature is taken about the object (:func:`object_center`) with
+    the sessions' up direction (:func:`session_vertical`).
+
+    Raises
+    ------
+    MissingStream
+        When a session has no hand trajectory (the message names the session).
+    TaskError, TrajectoryTooShort
+        As :func:`generalize`.
+    """
+    trajectories = [check_hand_tracker(s, "a general trajectory").hand_position()
+                    for s in sessions]
+    return generalize(trajectories, config=config, center=object_center(sessions),
+                      vertical=session_vertical(sessions))
+
+
+def object_center(sessions: Sequence[Session]) -> np.ndarray:
+    """Where the object is, for the 3D curvature of a set of sessions: the mean of
+    what each session knows (its object position, its object station's first
+    sample, else its hand's mean position), shape (3,), metres.
+
+    Raises
+    ------
+    MissingStream
+        When a session has no hand trajectory.
+    """
+    centres = []
+    for s in sessions:
+        tracker = check_hand_tracker(s, "the object position")
+        if s.object_position is not None:
+            centres.append(s.object_position)
+        elif tracker.has("object"):
+            centres.append(tracker.position("object")[0])
+        else:
+            centres.append(tracker.hand_position().mean(axis=0))
+    return np.mean(centres, axis=0)
+
+
+def session_vertical(sessions: Sequence[Session]) -> np.ndarray:
+    """Up, shape (3,): z in the session frame; in a file's own frame (``.traj``)
+    the normal of the table the trials' contacts lie on
+    (:func:`tasks.kinematic_phases.estimate_up`).
+
+    Raises
+    ------
+    MissingStream
+        When a session has no hand trajectory.
+    """
+    trackers = [check_hand_tracker(s, "the vertical") for s in sessions]
+    if all(tracker.frame == "session" for tracker in trackers):
+        return np.array([0.0, 0.0, 1.0])
+    return estimate_up([(tracker.t, tracker.hand_position()) for tracker in trackers])

@@ -156,3 +156,24 @@ def test_real_dataset_folder_lists_every_trajectory_and_skips_text(polhemus_data
     assert inputs == sorted(inputs)
     (first,) = load_source(inputs[0])
     assert first.tracker is not None and first.tracker.stations == ("wrist",)
+
+
+def test_load_sessions_passes_videos_to_the_camera_path_and_reports_progress(
+    mixed: Path,
+) -> None:
+    seen: list[list[str]] = []
+
+    def progress(paths: list[Path]) -> list[Path]:
+        seen.append([p.name for p in paths])
+        return paths
+
+    def camera(video: Path) -> Session:
+        return Session(video.stem, {"task": "from-video"})
+
+    sessions = load_sessions([mixed], videos=camera, progress=progress)
+    assert [s.name for s in sessions] == ["raw_trial", "user2_cup3", "clip", "m1", "single"]
+    assert seen == [["raw_trial", "user2_cup3.traj", "clip.mp4", "m1.mcap", "single.txt"]]
+    assert [s.name for s in load_sessions([mixed])] == ["raw_trial", "user2_cup3", "m1", "single"]
+    named = load_sessions([mixed / "m1.mcap", mixed / "b_sub"], named_by_input=True)
+    assert [s.name for s in named] == [str(mixed / "m1.mcap"), str(mixed / "b_sub" / "raw_trial"),
+                                       str(mixed / "b_sub" / "user2_cup3.traj")]

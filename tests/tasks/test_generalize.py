@@ -5,9 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from datasets.session import Session, TrackerStream
 from tasks.curvature import CURVATURE_3D
-from tasks.errors import TaskError, TrajectoryTooShort
-from tasks.generalize import GeneralizeConfig, generalize
+from tasks.errors import MissingStream, TaskError, TrajectoryTooShort
+from tasks.generalize import (
+    GeneralizeConfig,
+    generalize,
+    generalize_sessions,
+    object_center,
+    session_vertical,
+)
 from tasks.preprocess import mean_filter
 
 
@@ -72,3 +79,24 @@ def test_bad_generalize_input() -> None:
         generalize([np.zeros((5, 3)), np.zeros((1, 3))])
     with pytest.raises(TaskError, match="window: expected an integer >= 3"):
         GeneralizeConfig(window=2)
+
+
+def test_generalize_sessions_curves_about_the_object_the_sessions_know() -> None:
+    rng = np.random.default_rng(3)
+    sessions = []
+    for i in range(4):
+        n = 120
+        points = reach_curve(np.linspace(0.0, 1.0, n)) + rng.normal(0.0, 0.002, size=(n, 3))
+        tracker = TrackerStream(np.arange(n) / 100.0, points[:, None, :],
+                                np.tile([1.0, 0.0, 0.0, 0.0], (n, 1, 1)), ("wrist",))
+        sessions.append(Session(f"t{i}", {"task": "reach"}, tracker,
+                                object_position=np.array([0.6, 0.0, 0.01 * i])))
+    assert np.allclose(object_center(sessions), [0.6, 0.0, 0.015])
+    assert np.array_equal(session_vertical(sessions), [0.0, 0.0, 1.0])
+    config = GeneralizeConfig(n_points=30)
+    general = generalize_sessions(sessions, config)
+    expected = generalize([s.tracker.hand_position() for s in sessions if s.tracker is not None],
+                          config=config, center=(0.6, 0.0, 0.015))
+    np.testing.assert_array_equal(general.points, expected.points)
+    with pytest.raises(MissingStream, match="t9: no tracker stream, needed for a general"):
+        generalize_sessions([Session("t9", {"task": "reach"})])
