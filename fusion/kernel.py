@@ -21,13 +21,14 @@ that the width suits a new person rather than another trial of a known one.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
+from datasets.fields import Fields
 from fusion.bayes import logsumexp
-from fusion.errors import FusionError, NotFittedError
+from fusion.errors import FusionError, ModelMismatchError, NotFittedError
 
 #: Bandwidths (in standard deviations per dimension) tried by :meth:`KernelSequenceModel.fit`.
 BANDWIDTH_GRID = (0.15, 0.25, 0.4, 0.6, 0.9, 1.3)
@@ -217,17 +218,30 @@ class KernelSequenceModel:
         }
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any], source: str = "model") -> KernelSequenceModel:
-        try:
-            model = cls(bandwidth=float(data["bandwidth"]))
-            model.classes_ = tuple(str(v) for v in data["classes"])
-            model.labels_ = np.asarray(data["labels"], dtype=np.int64)
-            model.mean_ = np.asarray(data["mean"], dtype=np.float64)
-            model.scale_ = np.asarray(data["scale"], dtype=np.float64)
-            model.references_ = np.asarray(data["references"], dtype=np.float64)
-            model.bandwidth_ = float(data["bandwidth"])
-        except (KeyError, TypeError, ValueError) as exc:
-            raise FusionError(f"{source}: kernel model is malformed ({exc})") from exc
-        if model.references_.ndim != 3 or len(model.labels_) != len(model.references_):
-            raise FusionError(f"{source}: kernel model references have the wrong shape")
+    def from_dict(cls, data: Any, source: str = "model", where: str = "kernel"
+                  ) -> KernelSequenceModel:
+        """Rebuild a fitted model from :meth:`to_dict` output (``where``: its
+        dotted place in the file, for the messages).
+
+        Raises
+        ------
+        ModelMismatchError
+            A field missing, of the wrong type, range or shape.
+        """
+        fields = Fields(data, source, where, ModelMismatchError)
+        bandwidth = fields.number("bandwidth", 0, low_open=True)
+        model = cls(bandwidth=bandwidth)
+        model.bandwidth_ = bandwidth
+        model.classes_ = fields.names("classes", 2)
+        references = fields.array("references", (None, None, None))
+        n, steps, dims = references.shape
+        if n < 2 or steps == 0 or dims == 0:
+            fields.fail("references", "trials x steps x values, at least 2 trials",
+                        f"shape {references.shape}")
+        model.references_ = references
+        model.labels_ = fields.array("labels", (n,), 0, len(model.classes_) - 1, integer=True)
+        if len(set(model.labels_.tolist())) != len(model.classes_):
+            fields.fail("labels", "at least one trial of every class", model.labels_.tolist())
+        model.mean_ = fields.array("mean", (steps, dims))
+        model.scale_ = fields.array("scale", (steps, dims), 0, low_open=True)
         return model

@@ -2,18 +2,25 @@
 
 A model file is one JSON object::
 
-    {"format": "prehension-model", "version": 1, ...payload...}
+    {"format": "prehension-model", "version": 2, "digest": "sha256:...", ...payload...}
 
 The payload is whatever the trainer stores (configuration, learning tables,
 fusion weights, class prototypes); numpy arrays inside it are written as
-nested lists (:func:`encode_array`) and read back with :func:`decode_array`.
-Writing is atomic, so a failed save never leaves half a file; reading checks
-the format and version first and raises :class:`ModelMismatchError` naming the
-file and what was expected.
+nested lists (:func:`encode_array`). Writing is atomic, so a failed save never
+leaves half a file; reading checks the format, the version and the digest and
+raises :class:`ModelMismatchError` naming the file and what was expected.
+
+``digest`` is the SHA-256 of the payload's canonical JSON (keys sorted, no
+spaces; :func:`content_digest`): a file changed after it was written - by
+hand, by a tool, by a bad disk - no longer matches it and is refused. The
+payload's readers then check every field (:class:`datasets.fields.Fields`:
+type, range, shape, agreement between fields), so that a file written by a bug
+or edited with its digest recomputed is refused in one line too.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 from collections.abc import Mapping, Sequence
@@ -28,10 +35,13 @@ from fusion.errors import ModelMismatchError
 MODEL_FORMAT = "prehension-model"
 """Value of the ``format`` key of every model file."""
 
-MODEL_VERSION = 1
-"""Version this program writes, and the newest it reads."""
+MODEL_VERSION = 2
+"""Version this program writes, and the only one it reads (1 had no digest)."""
 
-_HEADER_KEYS = ("format", "version")
+DIGEST_KEY = "digest"
+"""The header key holding the payload's content digest."""
+
+_HEADER_KEYS = ("format", "version", DIGEST_KEY)
 
 
 def encode_array(array: np.ndarray) -> list[Any]:
@@ -53,47 +63,6 @@ def encode_array(array: np.ndarray) -> list[Any]:
     return list(values.tolist())
 
 
-def decode_array(
-    value: Any, field: str, *, ndim: int | None = None, source: str | os.PathLike[str] = "model"
-) -> np.ndarray:
-    """Read back an array written by :func:`encode_array`.
-
-    Parameters
-    ----------
-    value : nested list of numbers
-        The JSON value.
-    field : str
-        Dotted name of the field, used in the error message.
-    ndim : int, optional
-        Required number of dimensions.
-    source : path-like, default "model"
-        The file the value came from, for the error message.
-
-    Returns
-    -------
-    ndarray, float64
-
-    Raises
-    ------
-    ModelMismatchError
-        If the value is not a rectangular array of finite numbers with ``ndim``
-        dimensions.
-    """
-    try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ModelMismatchError(
-            f"{source}: field {field!r}: expected a rectangular array of numbers", source
-        ) from None
-    if ndim is not None and array.ndim != ndim:
-        raise ModelMismatchError(
-            f"{source}: field {field!r}: expected a {ndim}-d array, found {array.ndim}-d", source
-        )
-    if not np.all(np.isfinite(array)):
-        raise ModelMismatchError(f"{source}: field {field!r}: expected finite numbers", source)
-    return array
-
-
 def _to_json(value: Any) -> Any:
     # json.dump calls this for objects it cannot serialise itself.
     if isinstance(value, np.ndarray):
@@ -101,6 +70,23 @@ def _to_json(value: Any) -> Any:
     if isinstance(value, np.generic):
         return value.item()
     raise TypeError(f"cannot store a {type(value).__name__} in a model file")
+
+
+def content_digest(payload: Mapping[str, Any]) -> str:
+    """``"sha256:<hex>"`` of the payload's canonical JSON (sorted keys, no spaces).
+
+    numpy arrays and scalars are written as the lists and numbers they are
+    saved as, so the digest of what is written equals the digest of what is
+    read back (JSON writes every float so that it reads back exactly).
+
+    Raises
+    ------
+    TypeError, ValueError
+        As :func:`json.dumps`: a value JSON cannot hold, NaN or infinity.
+    """
+    text = json.dumps(payload, default=_to_json, sort_keys=True, separators=(",", ":"),
+                      allow_nan=False)
+    return "sha256:" + hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def save_model(path: str | os.PathLike[str], payload: Mapping[str, Any]) -> None:
@@ -112,7 +98,7 @@ def save_model(path: str | os.PathLike[str], payload: Mapping[str, Any]) -> None
         Destination; its folder is created if needed.
     payload : mapping of str to JSON-able values
         Model content. numpy arrays and scalars are converted on the way out.
-        Must not use the keys ``format`` or ``version``.
+        Must not use the keys ``format``, ``version`` or ``digest``.
 
     Raises
     ------
@@ -129,15 +115,16 @@ def save_model(path: str | os.PathLike[str], payload: Mapping[str, Any]) -> None
         raise ModelMismatchError(
             f"{path}: payload must not use the reserved key {reserved[0]!r}", path
         )
-    document = {"format": MODEL_FORMAT, "version": MODEL_VERSION, **payload}
     # Serialise before opening the file so a bad payload leaves nothing behind.
+    document = {"format": MODEL_FORMAT, "version": MODEL_VERSION,
+                DIGEST_KEY: content_digest(payload), **payload}
     text = json.dumps(document, default=_to_json, allow_nan=False, indent=1)
     with atomic_write(path, "w") as handle:
         handle.write(text + "\n")
 
 
 def load_model(path: str | os.PathLike[str], *, required: Sequence[str] = ()) -> dict[str, Any]:
-    """Read a model file and check its format and version.
+    """Read a model file and check its format, version and digest.
 
     Parameters
     ----------
@@ -154,8 +141,9 @@ def load_model(path: str | os.PathLike[str], *, required: Sequence[str] = ()) ->
     Raises
     ------
     ModelMismatchError
-        If the file cannot be read, is not JSON, is of another format, was
-        written by a newer version, or lacks a required key.
+        If the file cannot be read, is not JSON (or holds NaN or infinity), is
+        of another format or version, its content does not match its digest,
+        or it lacks a required key.
     """
     name = str(path)
     try:
@@ -169,11 +157,14 @@ def load_model(path: str | os.PathLike[str], *, required: Sequence[str] = ()) ->
             f"{name}: expected a JSON model file, found binary data", path
         ) from None
     try:
-        document = json.loads(text)
+        document = json.loads(text, parse_constant=_no_constant)
     except json.JSONDecodeError as error:
         raise ModelMismatchError(
             f"{name}:{error.lineno}: expected a JSON model file ({error.msg})", path
         ) from None
+    except _NonFinite as error:
+        raise ModelMismatchError(
+            f"{name}: expected finite numbers, found {error.args[0]}", path) from None
     if not isinstance(document, dict):
         raise ModelMismatchError(f"{name}: expected a JSON object at the top level", path)
     if document.get("format") != MODEL_FORMAT:
@@ -192,10 +183,29 @@ def load_model(path: str | os.PathLike[str], *, required: Sequence[str] = ()) ->
             f"(up to {MODEL_VERSION}); upgrade prehension",
             path,
         )
+    if version < MODEL_VERSION:
+        raise ModelMismatchError(
+            f"{name}: model file version {version} has no content digest; train the model "
+            f"again with this prehension (it writes version {MODEL_VERSION})", path)
+    digest = document.get(DIGEST_KEY)
+    payload = {key: value for key, value in document.items() if key not in _HEADER_KEYS}
+    if not isinstance(digest, str) or content_digest(payload) != digest:
+        raise ModelMismatchError(
+            f"{name}: field {DIGEST_KEY!r}: the content does not match its digest (the file "
+            "was changed after it was written); restore it or train the model again", path)
     missing = [key for key in required if key not in document]
     if missing:
         raise ModelMismatchError(f"{name}: missing field {missing[0]!r}", path)
     return document
+
+
+class _NonFinite(ValueError):
+    pass
+
+
+def _no_constant(name: str) -> Any:
+    # json reads NaN and Infinity by default; a model holds finite numbers only
+    raise _NonFinite(name)
 
 
 def check_compatible(

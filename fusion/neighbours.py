@@ -18,12 +18,13 @@ trials, whatever fraction of them that was.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
-from fusion.errors import FusionError, NotFittedError
+from datasets.fields import Fields
+from fusion.errors import FusionError, ModelMismatchError, NotFittedError
 
 __all__ = ["StateNeighbours"]
 
@@ -131,22 +132,29 @@ class StateNeighbours:
         }
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any], source: str = "model") -> StateNeighbours:
-        try:
-            model = cls(int(data["k"]), float(data["laplace"]))
-            model.classes_ = tuple(str(v) for v in data["classes"])
-            model.labels_ = np.asarray(data["labels"], dtype=np.int64)
-            model.mean_ = np.asarray(data["mean"], dtype=np.float64)
-            model.scale_ = np.asarray(data["scale"], dtype=np.float64)
-            model.states_ = np.asarray(data["states"], dtype=np.float64)
-        except (KeyError, TypeError, ValueError) as exc:
-            raise FusionError(f"{source}: state model is malformed ({exc})") from exc
-        if (model.states_.ndim != 2 or len(model.labels_) != len(model.states_)
-                or model.states_.shape[1] != len(model.mean_)
-                or len(model.labels_) == 0
-                or model.labels_.min() < 0 or model.labels_.max() >= len(model.classes_)):
-            raise FusionError(f"{source}: state model arrays have inconsistent shapes")
+    def from_dict(cls, data: Any, source: str = "model", where: str = "neighbours"
+                  ) -> StateNeighbours:
+        """Rebuild a fitted model from :meth:`to_dict` output (``where``: its
+        dotted place in the file, for the messages).
+
+        Raises
+        ------
+        ModelMismatchError
+            A field missing, of the wrong type, range or shape, or a class
+            without states.
+        """
+        fields = Fields(data, source, where, ModelMismatchError)
+        model = cls(fields.integer("k", 1), fields.number("laplace", 0, low_open=True))
+        model.classes_ = fields.names("classes", 2)
+        model.states_ = fields.array("states", (None, None))
+        m, dims = model.states_.shape
+        if m < 2 or dims == 0:
+            fields.fail("states", "states x values, at least 2 states",
+                        f"shape {model.states_.shape}")
+        model.labels_ = fields.array("labels", (m,), 0, len(model.classes_) - 1, integer=True)
+        model.mean_ = fields.array("mean", (dims,))
+        model.scale_ = fields.array("scale", (dims,), 0, low_open=True)
         model.class_states_ = np.bincount(model.labels_, minlength=len(model.classes_))
         if np.any(model.class_states_ == 0):
-            raise FusionError(f"{source}: state model has a class without states")
+            fields.fail("labels", "at least one state of every class", model.labels_.tolist())
         return model

@@ -25,20 +25,21 @@ measurement (``benchmarks/RESULTS.md``).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import Any, Protocol
 
 import numpy as np
 
+from datasets.fields import Fields
 from fusion._calibration import CALIBRATION_SCORES, fit_evidence_weights
 from fusion.bayes import DEFAULT_MIN_PROBABILITY, RecursiveBayes, decision_step
 from fusion.entropy import entropy_weights, fuse
-from fusion.errors import FusionError, NotFittedError
+from fusion.errors import FusionError, ModelMismatchError, NotFittedError
 from fusion.kernel import KernelSequenceModel
 from fusion.neighbours import StateNeighbours
 from fusion.recognition import Recognition, StepPosterior
-from fusion.tables import LearningTable
+from fusion.tables import UPDATES, LearningTable
 
 #: Fusion rules.
 FUSIONS = ("joint", "entropy")
@@ -426,31 +427,97 @@ class TaskRecogniser:
         }
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any], source: str = "model") -> TaskRecogniser:
-        try:
-            raw = dict(data["config"])
-            if raw.get("families") is not None:
-                raw["families"] = tuple(raw["families"])
-            model = cls(str(data["target"]), RecogniserConfig(**raw))
-            model.classes_ = tuple(str(c) for c in data["classes"])
-            model.families_ = tuple(str(f) for f in data["families"])
-            model.n_steps_ = int(data["n_steps"])
-            model.tables_ = {f: LearningTable.from_dict(t, source)
-                             for f, t in dict(data["tables"]).items()}
-            model.kernel_ = (KernelSequenceModel.from_dict(data["kernel"], source)
-                             if data.get("kernel") else None)
-            model.neighbours_ = (StateNeighbours.from_dict(data["neighbours"], source)
-                                 if data.get("neighbours") else None)
-            model.weights_ = {str(k): float(v) for k, v in dict(data["weights"]).items()}
-            model.validation_accuracy_ = {
-                str(k): float(v) for k, v in dict(data.get("validation_accuracy") or {}).items()}
-            model.majority_rate_ = float(data.get("majority_rate", 0.5))
-            model.used_ = tuple(str(m) for m in data.get("used") or model.model_names())
-            model.evidence_weights_ = {
-                str(k): float(v) for k, v in dict(data.get("evidence_weights") or {}).items()
-            } or {m: 1.0 for m in model.used_}
-        except (KeyError, TypeError, ValueError) as exc:
-            if isinstance(exc, FusionError):
-                raise
-            raise FusionError(f"{source}: recogniser is malformed ({exc})") from exc
+    def from_dict(cls, data: Any, source: str = "model", where: str = "recogniser"
+                  ) -> TaskRecogniser:
+        """Rebuild a fitted recogniser from :meth:`to_dict` output, every field
+        checked: its type and range, and the agreement between the classes,
+        the families, the step count and the models of every part.
+
+        Raises
+        ------
+        ModelMismatchError
+            In one line naming ``source`` and the field's dotted path under ``where``.
+        """
+        fields = Fields(data, source, where, ModelMismatchError)
+        target = fields.text("target")
+        classes = fields.names("classes", 2)
+        config = _config_from_fields(fields.sub("config"), len(classes))
+        model = cls(target, config)
+        model.classes_ = classes
+        model.families_ = fields.names("families", 0)
+        model.n_steps_ = fields.integer("n_steps", 1)
+        tables = fields.sub("tables")
+        fields.same("tables", sorted(tables.keys()), sorted(model.families_),
+                    "one table per family of 'families':")
+        model.tables_ = {}
+        for family in model.families_:
+            table = LearningTable.from_dict(tables.raw(family), source, tables.path(family))
+            place = tables.sub(family)
+            place.same("classes", table.classes_, classes, "the recogniser's classes")
+            place.same("update", table.update, config.update, "the configured update")
+            if table.tables_.shape[1] != model.n_steps_:
+                place.fail("tables", f"{model.n_steps_} steps (n_steps)",
+                           f"shape {table.tables_.shape}")
+            model.tables_[family] = table
+        model.kernel_ = None
+        if config.kernel or not fields.is_null("kernel"):
+            kernel = KernelSequenceModel.from_dict(fields.raw("kernel"), source,
+                                                   fields.path("kernel"))
+            part = fields.sub("kernel")
+            part.same("classes", kernel.classes_, classes, "the recogniser's classes")
+            if kernel.references_.shape[1] != model.n_steps_:
+                part.fail("references", f"{model.n_steps_} steps (n_steps)",
+                          f"shape {kernel.references_.shape}")
+            model.kernel_ = kernel
+        if model.kernel_ is not None and not config.kernel:
+            fields.fail("kernel", "null (config.kernel is false)", "an object")
+        model.neighbours_ = None
+        if config.neighbours or not fields.is_null("neighbours"):
+            neighbours = StateNeighbours.from_dict(fields.raw("neighbours"), source,
+                                                   fields.path("neighbours"))
+            fields.sub("neighbours").same("classes", neighbours.classes_, classes,
+                                          "the recogniser's classes")
+            model.neighbours_ = neighbours
+        if model.neighbours_ is not None and not config.neighbours:
+            fields.fail("neighbours", "null (config.neighbours is false)", "an object")
+        names = model.model_names()
+        if not names:
+            fields.fail("families", "at least one model (a family, kernel or neighbours)",
+                        list(model.families_))
+        model.weights_ = fields.numbers("weights", names, 0, 1)
+        model.validation_accuracy_ = fields.numbers("validation_accuracy", None, 0, 1)
+        if model.validation_accuracy_ and set(model.validation_accuracy_) != set(names):
+            fields.fail("validation_accuracy", "nothing, or the models " + ", ".join(names),
+                        sorted(model.validation_accuracy_))
+        model.majority_rate_ = fields.number("majority_rate", 0, 1, low_open=True)
+        model.used_ = fields.names("used", 1, names)
+        model.evidence_weights_ = fields.numbers("evidence_weights", model.used_, 0)
         return model
+
+
+def _config_from_fields(fields: Fields, n_classes: int) -> RecogniserConfig:
+    """The stored :class:`RecogniserConfig`, every field present and checked."""
+    families = None if fields.is_null("families") else fields.names("families", 0)
+    return RecogniserConfig(
+        method=fields.text("method", ("default", "paper")),
+        families=families,
+        update=fields.text("update", UPDATES),
+        laplace=fields.number("laplace", 0, low_open=True),
+        kernel=fields.flag("kernel"),
+        neighbours=fields.flag("neighbours"),
+        fusion=fields.text("fusion", FUSIONS),
+        threshold=fields.number("threshold", 0, 1),
+        min_probability=_min_probability(fields, n_classes),
+        validation_folds=fields.integer("validation_folds", 2),
+        select_models=fields.flag("select_models"),
+        selection_margin=fields.number("selection_margin", 0, 1),
+        calibrate=fields.flag("calibrate"),
+        calibration_score=fields.text("calibration_score", CALIBRATION_SCORES),
+    )
+
+
+def _min_probability(fields: Fields, n_classes: int) -> float:
+    value = fields.number("min_probability", 0, 1)
+    if value >= 1.0 / n_classes:
+        fields.fail("min_probability", f"a number in [0, 1/{n_classes})", value)
+    return value

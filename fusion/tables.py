@@ -10,14 +10,14 @@ not rule a class out for ever in the multiplicative Bayes update.
 
 from __future__ import annotations
 
-import contextlib
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Sequence
 from typing import Any, Literal
 
 import numpy as np
 
+from datasets.fields import Fields
 from fusion.errors import FusionError, ModelMismatchError, NotFittedError
-from fusion.model_file import decode_array, encode_array
+from fusion.model_file import encode_array
 
 Update = Literal["dominant", "counts", "mean"]
 UPDATES: tuple[str, ...] = ("dominant", "counts", "mean")
@@ -203,50 +203,29 @@ class LearningTable:
         }
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any], source: str = "model") -> LearningTable:
+    def from_dict(cls, data: Any, source: str = "model", where: str = "table") -> LearningTable:
         """Rebuild a fitted table from :meth:`to_dict` output.
+
+        ``where`` is the table's dotted place in the file, for the messages.
 
         Raises
         ------
         ModelMismatchError
-            If a field is missing or inconsistent.
+            If a field is missing, of the wrong type or shape, or the rows are
+            not probabilities (positive, summing to 1).
         """
-        with stored_fields(source, "learning table"):
-            table = cls(laplace=float(data["laplace"]), update=data["update"])
-            classes = tuple(str(name) for name in data["classes"])
-            tables = decode_array(data["tables"], "tables", ndim=3, source=source)
-            table._check_params()
-        if tables.shape[0] != len(classes):
-            raise ModelMismatchError(
-                f"{source}: field 'tables': expected {len(classes)} classes, "
-                f"found {tables.shape[0]}"
-            )
-        if np.any(tables <= 0) or not np.allclose(tables.sum(axis=2), 1.0):
-            raise ModelMismatchError(
-                f"{source}: field 'tables': expected positive rows summing to 1"
-            )
+        fields = Fields(data, source, where, ModelMismatchError)
+        table = cls(laplace=fields.number("laplace", 0, low_open=True),
+                    update=fields.text("update", UPDATES))  # type: ignore[arg-type]
+        classes = fields.names("classes", 2)
+        tables = fields.array("tables", (len(classes), None, None), 0, 1, low_open=True)
+        if tables.shape[1] == 0 or tables.shape[2] == 0 or not np.allclose(
+                tables.sum(axis=2), 1.0):
+            fields.fail("tables", "rows of probabilities summing to 1",
+                        f"shape {tables.shape}")
         table.classes_ = classes
         table.tables_ = tables
         return table
-
-
-@contextlib.contextmanager
-def stored_fields(source: str, what: str) -> Iterator[None]:
-    """Rebuild an estimator from its stored fields, or fail with one :class:`ModelMismatchError`.
-
-    Inside the block, a missing field (``KeyError``) and parameters the
-    estimator refuses (:class:`FusionError`) become a ``ModelMismatchError``
-    naming ``source`` and ``what`` (e.g. ``"learning table"``); a
-    ``ModelMismatchError`` raised inside passes unchanged.
-    """
-    try:
-        yield
-    except ModelMismatchError:
-        raise
-    except KeyError as error:
-        raise ModelMismatchError(f"{source}: {what} lacks field {error.args[0]!r}") from None
-    except FusionError as error:
-        raise ModelMismatchError(f"{source}: {what}: {error}") from None
 
 
 def _laplace(counts: np.ndarray, laplace: float) -> np.ndarray:

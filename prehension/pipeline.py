@@ -17,6 +17,7 @@ import numpy as np
 
 from datasets.derived import CameraModel
 from datasets.errors import DatasetError
+from datasets.fields import Fields
 from datasets.loader import load_sessions
 from datasets.recording_time import dated_by_file
 from datasets.session import TARGETS, Session
@@ -24,9 +25,9 @@ from fusion.errors import FusionError, ModelMismatchError  # noqa: F401  (re-exp
 from fusion.model_file import load_model, save_model
 from fusion.recogniser import RecogniserConfig, TaskRecogniser, paper_config
 from fusion.recognition import Recognition
+from tasks.errors import TaskError
 from tasks.generalize import GeneralizeConfig, GeneralTrajectory, generalize_sessions
 from tasks.grasp_types import GraspTypeModel
-from tasks.kinematic_phases import OnlineStopConfig
 from tasks.phases import check_hand_tracker
 from tasks.steps import StepConfig, StepFeatures, extract_steps, hand_trajectory
 
@@ -146,22 +147,39 @@ class Model:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Model:
-        """Read a model file; a file of another format or version raises ModelMismatchError."""
-        data = load_model(path, required=("kind", "target", "classes", "recogniser",
-                                          "step_config"))
-        if data["kind"] != "recogniser":
-            raise ModelMismatchError(f"{path}: expected a recogniser model, found {data['kind']!r}")
+        """Read a model file, every field checked.
+
+        Raises
+        ------
+        ModelMismatchError
+            A file of another format or version, changed since it was written
+            (its digest), or with a field missing, of the wrong type or range,
+            or disagreeing with another (the target and classes of the file,
+            its recogniser and its tables): one line naming the file and the field.
+        """
+        fields = Fields(load_model(path), path, error=ModelMismatchError)
+        fields.text("kind", ("recogniser",))
+        target = fields.text("target", TARGETS)
+        classes = fields.names("classes", 2)
         try:
-            raw = dict(data["step_config"])
-            raw["wrist_palm_axis"] = tuple(raw.get("wrist_palm_axis", (0.0, 0.0, 1.0)))
-            raw["stops"] = OnlineStopConfig(**dict(raw.get("stops") or {}))
-            step_config = StepConfig(**raw)
-            grasp = GraspTypeModel.from_dict(data["grasp_model"]) if data.get("grasp_model") \
-                else None
-        except (TypeError, ValueError) as exc:
-            raise ModelMismatchError(f"{path}: malformed model ({exc})") from exc
-        return cls(TaskRecogniser.from_dict(data["recogniser"], str(path)), step_config, grasp,
-                   int(data.get("n_sessions", 0)))
+            steps = StepConfig.from_dict(fields.raw("step_config"), str(path))
+            grasp = None if fields.is_null("grasp_model") else \
+                GraspTypeModel.from_dict(fields.raw("grasp_model"), str(path))
+        except TaskError as error:
+            raise ModelMismatchError(str(error), path) from None
+        recogniser = TaskRecogniser.from_dict(fields.raw("recogniser"), str(path))
+        part = fields.sub("recogniser")
+        part.same("target", recogniser.target, target, "the file's target")
+        part.same("classes", recogniser.classes_, classes, "the file's classes")
+        table = recogniser.tables_.get("grasp_type")
+        if table is not None:
+            if grasp is None:
+                fields.fail("grasp_model", "the glove's grasp types (the recogniser has a "
+                            "'grasp_type' table)", None)
+            part.sub("tables").sub("grasp_type").same(
+                "tables", table.tables_.shape[2], len(grasp.type_names_),
+                "one column per grasp type:")
+        return cls(recogniser, steps, grasp, fields.integer("n_sessions", 1))
 
     def __repr__(self) -> str:
         return (f"Model(target={self.target!r}, classes={list(self.classes)}, "

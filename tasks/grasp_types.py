@@ -14,11 +14,12 @@ the most open hand and the numbering does not depend on the k-means seed.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
+from datasets.fields import Fields
 from tasks.curvature import feature_counts
 from tasks.errors import NotFittedError, TaskError
 
@@ -202,41 +203,32 @@ class GraspTypeModel:
         }
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> GraspTypeModel:
-        """Rebuild a fitted model from :meth:`to_dict` output.
+    def from_dict(cls, data: Any, source: str = "model", where: str = "grasp_model"
+                  ) -> GraspTypeModel:
+        """Rebuild a fitted model from :meth:`to_dict` output, every field checked
+        (``source`` and ``where``, the dotted place in the file, name it in messages).
 
         Raises
         ------
         TaskError
-            When a field is missing or malformed, or the version is unknown.
+            When a field is missing, of the wrong type, range or shape, or the
+            version is unknown.
         """
-        try:
-            if data["kind"] != "grasp-types" or data["version"] != FORMAT_VERSION:
-                raise TaskError(
-                    f"grasp types: expected kind 'grasp-types' version {FORMAT_VERSION}, "
-                    f"got {data['kind']!r} version {data['version']!r}"
-                )
-            model = cls(
-                int(data["n_types"]),
-                normalization=str(data["normalization"]),
-                n_init=int(data["n_init"]),
-                max_iter=int(data["max_iter"]),
-                seed=int(data["seed"]),
-            )
-            names = tuple(str(n) for n in data["type_names"])
-            prototypes = np.asarray(data["prototypes"], dtype=float)
-        except KeyError as missing:
-            raise TaskError(f"grasp types: missing field {missing}") from None
-        except (TypeError, ValueError) as bad:
-            if isinstance(bad, TaskError):
-                raise
-            raise TaskError(f"grasp types: malformed field ({bad})") from None
-        if prototypes.ndim != 2 or prototypes.shape[0] != len(names):
-            raise TaskError(
-                f"grasp types: field prototypes: expected {len(names)} rows, got {prototypes.shape}"
-            )
+        fields = Fields(data, source, where, TaskError)
+        fields.text("kind", ("grasp-types",))
+        fields.integer("version", FORMAT_VERSION, FORMAT_VERSION)
+        model = cls(
+            fields.integer("n_types", 1),
+            normalization=fields.text("normalization", NORMALIZATIONS),
+            n_init=fields.integer("n_init", 1),
+            max_iter=fields.integer("max_iter", 1),
+            seed=fields.integer("seed", 0),
+        )
+        names = fields.names("type_names", 1)
         model.type_names_ = names
-        model.prototypes_ = prototypes
+        model.prototypes_ = fields.array("prototypes", (len(names), None), 0)
+        if model.prototypes_.shape[1] == 0:
+            fields.fail("prototypes", "one value per glove sensor", "empty rows")
         return model
 
 

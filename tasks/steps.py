@@ -49,9 +49,11 @@ Step layouts (:class:`StepConfig` ``steps``):
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
+from datasets.fields import Fields
 from datasets.session import Session
 from tasks import _step_parts as _parts
 from tasks._checks import check_hand_tracker
@@ -79,7 +81,7 @@ from tasks.orientation import (
     sensor_orientation_classes,
 )
 from tasks.phases import segment_phases
-from tasks.preprocess import mean_filter, rescale_transform
+from tasks.preprocess import RESCALE_MODES, mean_filter, rescale_transform
 
 __all__ = [
     "CANONICAL_PHASES", "DESCRIPTOR_NAMES", "DURATION_EDGES_S", "MIN_SAMPLES", "N_DESCRIPTORS",
@@ -141,6 +143,37 @@ class StepConfig:
     curvature_tolerance: float = 0.3
     wrist_palm_axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
     stops: OnlineStopConfig = OnlineStopConfig()
+
+    @classmethod
+    def from_dict(cls, data: Any, source: str = "model", where: str = "step_config"
+                  ) -> StepConfig:
+        """The configuration stored by ``dataclasses.asdict``, every field present
+        and checked (``source`` and ``where``, its dotted place, name it in messages).
+
+        Raises
+        ------
+        TaskError
+            A field missing, of the wrong type or out of range.
+        """
+        fields = Fields(data, source, where, TaskError)
+        axis = fields.array("wrist_palm_axis", (3,))
+        if not np.linalg.norm(axis) > 0:
+            fields.fail("wrist_palm_axis", "a non-zero axis", axis.tolist())
+        stops = fields.sub("stops")
+        stop_speed = stops.number("stop_speed_m_s", 0, low_open=True)
+        return cls(
+            steps=fields.text("steps", STEP_LAYOUTS),
+            n_steps=fields.integer("n_steps", 1),
+            period_s=fields.number("period_s", 0, low_open=True),
+            camera_period_s=fields.number("camera_period_s", 0, low_open=True),
+            rescale=fields.text("rescale", RESCALE_MODES),
+            filter_half_width=fields.integer("filter_half_width", 0),
+            curvature_tolerance=fields.number("curvature_tolerance", 0),
+            wrist_palm_axis=(float(axis[0]), float(axis[1]), float(axis[2])),
+            stops=OnlineStopConfig(smoothing_s=stops.number("smoothing_s", 0),
+                                   stop_speed_m_s=stop_speed,
+                                   go_speed_m_s=stops.number("go_speed_m_s", stop_speed)),
+        )
 
 
 @dataclass(frozen=True, eq=False)

@@ -110,9 +110,10 @@ def test_bad_shapes_raise(fitted: KernelSequenceModel) -> None:
 def test_malformed_model_dict_names_the_source(fitted: KernelSequenceModel) -> None:
     data = fitted.to_dict()
     del data["references"]
-    with pytest.raises(FusionError, match="m.json: kernel model is malformed"):
+    with pytest.raises(FusionError, match="m.json: missing field 'kernel.references'"):
         KernelSequenceModel.from_dict(data, "m.json")
     data = fitted.to_dict()
     data["references"] = [[0.0]]
-    with pytest.raises(FusionError, match="m.json: kernel model references have the wrong shape"):
+    with pytest.raises(FusionError, match=r"m.json: field 'kernel.references': expected an array "
+                                          r"of shape n x n x n, found 'shape \(1, 1\)'"):
         KernelSequenceModel.from_dict(data, "m.json")

@@ -1,4 +1,4 @@
-"""The versioned JSON model file: round trip, atomic writes, every rejection path."""
+"""The versioned JSON model file: round trip, atomic writes, the digest, every rejection path."""
 
 import json
 
@@ -10,7 +10,7 @@ from fusion.model_file import (
     MODEL_FORMAT,
     MODEL_VERSION,
     check_compatible,
-    decode_array,
+    content_digest,
     encode_array,
     load_model,
     save_model,
@@ -38,20 +38,34 @@ def test_round_trip_with_arrays(tmp_path):
     model = load_model(path, required=("target", "table"))
     assert model["format"] == MODEL_FORMAT and model["version"] == MODEL_VERSION
     assert model["n"] == 6
-    np.testing.assert_allclose(decode_array(model["weights"], "weights", ndim=1), weights)
+    np.testing.assert_allclose(model["weights"], weights)
+    assert model["digest"] == content_digest({k: v for k, v in model.items()
+                                              if k not in ("format", "version", "digest")})
     again = LearningTable.from_dict(model["table"], str(path))
     np.testing.assert_allclose(again.tables_, table.tables_)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["m.json"]
 
 
-def test_encode_decode():
+def test_encode():
     array = np.arange(6.0).reshape(2, 3)
     assert encode_array(array) == [[0.0, 1.0, 2.0], [3.0, 4.0, 5.0]]
-    np.testing.assert_array_equal(decode_array(encode_array(array), "x", ndim=2), array)
-    with pytest.raises(ModelMismatchError, match="m.json: field 'x': expected a 3-d array"):
-        decode_array([[1.0]], "x", ndim=3, source="m.json")
-    with pytest.raises(ModelMismatchError, match="field 'x': expected a rectangular array"):
-        decode_array([[1.0], [1.0, 2.0]], "x")
+    assert encode_array(np.float64(2.5)) == [2.5]
+
+
+def test_an_edited_file_no_longer_matches_its_digest(tmp_path):
+    path = tmp_path / "m.json"
+    save_model(path, {"target": "task", "threshold": 0.7})
+    text = path.read_text()
+    load_model(path)
+    # the same content laid out differently still matches: the digest is of the content
+    path.write_text(json.dumps(json.loads(text)))
+    load_model(path)
+    for edited in (text.replace("0.7", "0.75"), text.replace("0.7", '"0.7"'),
+                   text.replace('"task"', '"grasp"'), text.replace("0.7", "NaN")):
+        path.write_text(edited)
+        with pytest.raises(ModelMismatchError, match=r"^.*m\.json: (field 'digest'|expected "
+                                                     r"finite numbers)"):
+            load_model(path)
 
 
 def test_bad_payload_leaves_nothing(tmp_path):
@@ -78,8 +92,12 @@ def write(path, content: str):
             r"m.json: field 'format': expected 'prehension-model'",
         ),
         ('{"format": "prehension-model"}', r"m.json: field 'version': expected a positive integer"),
-        ('{"format": "prehension-model", "version": 2}', r"m.json: model file version 2 is newer"),
-        ('{"format": "prehension-model", "version": 1}', r"m.json: missing field 'target'"),
+        ('{"format": "prehension-model", "version": 3}', r"m.json: model file version 3 is newer"),
+        ('{"format": "prehension-model", "version": 1}', r"m.json: model file version 1 has no "
+                                                         r"content digest; train the model again"),
+        ('{"format": "prehension-model", "version": 2}', r"m.json: field 'digest'"),
+        (json.dumps({"format": "prehension-model", "version": 2, "digest": content_digest({})}),
+         r"m.json: missing field 'target'"),
     ],
 )
 def test_load_rejects(tmp_path, content, message):

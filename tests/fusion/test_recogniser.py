@@ -245,5 +245,5 @@ def test_trial_without_the_models_features_raises(split: Split) -> None:
 def test_malformed_model_names_the_source(fitted: dict[str, TaskRecogniser]) -> None:
     data = fitted["task"].to_dict()
     del data["classes"]
-    with pytest.raises(FusionError, match="m.json: recogniser is malformed"):
+    with pytest.raises(FusionError, match="m.json: missing field 'recogniser.classes'"):
         TaskRecogniser.from_dict(data, "m.json")

@@ -92,5 +92,5 @@ def test_errors():
         LearningTable(update="median").fit(counts, labels)  # type: ignore[arg-type]
     data = table.to_dict()
     del data["tables"]
-    with pytest.raises(ModelMismatchError, match="lacks field 'tables'"):
+    with pytest.raises(ModelMismatchError, match="m.json: missing field 'table.tables'"):
         LearningTable.from_dict(data, "m.json")

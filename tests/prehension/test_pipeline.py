@@ -154,7 +154,8 @@ def test_model_load_refuses_other_files(tmp_path: Path) -> None:
     path = tmp_path / "baseline.json"
     save_model(path, {"kind": "baseline", "target": "task", "classes": ["a", "b"],
                       "recogniser": {}, "step_config": {}})
-    with pytest.raises(ModelMismatchError, match="baseline.json: expected a recogniser model"):
+    with pytest.raises(ModelMismatchError, match="baseline.json: field 'kind': expected one of "
+                                                 "'recogniser', found 'baseline'"):
         Model.load(path)
 
 

@@ -64,9 +64,10 @@ def test_json_round_trip_predicts_the_same() -> None:
     np.testing.assert_array_equal(restored.predict(frames), model.predict(frames))
     broken = model.to_dict()
     del broken["prototypes"]
-    with pytest.raises(TaskError, match="grasp types: missing field 'prototypes'"):
+    with pytest.raises(TaskError, match="model: missing field 'grasp_model.prototypes'"):
         GraspTypeModel.from_dict(broken)
-    with pytest.raises(TaskError, match="expected kind 'grasp-types' version 1"):
+    with pytest.raises(TaskError, match="field 'grasp_model.version': expected an integer in "
+                                        r"\[1, 1\], found 7"):
         GraspTypeModel.from_dict({**model.to_dict(), "version": 7})
 
 
