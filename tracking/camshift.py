@@ -12,7 +12,8 @@ bare algorithm this tracker:
 * starts every search from a hand-sized window at the predictor's forecast, so
   the window cannot keep growing over two blobs;
 * cuts an elongated blob (hand plus bare forearm) down to its *distal end* -
-  the end where the skin does not continue, away from where the arm enters;
+  the end where the skin does not continue, away from where the arm enters -
+  or, when its two ends look alike, to the skin around the palm;
 * declares the hand *lost* when the window collapses, M00 is near zero, the
   blob is larger than a hand could be (constraints) or the centre jumps too far;
 * bridges lost frames with the predictor and re-acquires the hand from the
@@ -37,9 +38,13 @@ from tracking.forearm import (
     centered,
     continues_beyond,
     distal_end,
+    palm_center,
     union,
 )
 from tracking.holt import HoltPredictor
+
+#: The closing that joins a speckled skin map into blobs (3 x 3).
+_CLOSE = np.ones((3, 3), np.uint8)
 
 
 class Predictor(Protocol):
@@ -309,13 +314,19 @@ class CamshiftTracker:
         if m00 < c.min_m00_fraction * 255.0 * w * h:
             return None
         too_big = max(rw, rh) > limits.max_size.max()
-        if too_big or continues_beyond(prob, box, c.forearm.edge_skin_threshold):
+        # much longer than a hand: the window may run down a bare forearm
+        # whose skin map is too speckled for the edge test
+        long = max(w, h) > c.forearm.long_window * limits.mean_size.max()
+        if too_big or long or continues_beyond(prob, box, c.forearm.edge_skin_threshold):
             # the blob goes on past the window (a bare forearm) or is wider than
-            # a hand: find the hand at the blob's free end
+            # a hand: find the hand at the blob's free end, else around the palm
             frame_size = (prob.shape[1], prob.shape[0])
             around = centered(box_center(window), 3 * limits.mean_size, frame_size)
             found = distal_end(prob, union(box, around), limits, c.forearm, c.skin_threshold,
                                c.min_blob_px)
+            if found is not None:
+                return found
+            found = palm_center(prob, box, limits, c.skin_threshold, c.min_blob_px)
             if found is not None:
                 return found
             if too_big:
@@ -343,17 +354,21 @@ class CamshiftTracker:
         c = self.config
         x, y, w, h = region
         mask = (prob[y : y + h, x : x + w] >= c.skin_threshold).astype(np.uint8)
+        # a textured hand back-projects as speckled skin: one blob once closed
+        mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, _CLOSE)
         count, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
         best: Candidate | None = None
         best_distance = np.inf
         for label in range(1, count):
             bx, by, bw, bh, area = (int(v) for v in stats[label])
-            if area < c.min_blob_px:
-                continue
+            if area < c.min_blob_px or (bw < limits.min_size[0] and bh < limits.min_size[1]):
+                continue  # a speck, smaller than a hand could be
             box = (bx + x, by + y, bw, bh)
             if bw > limits.max_size[0] or bh > limits.max_size[1]:
                 found = distal_end(prob, box, limits, c.forearm, c.skin_threshold,
                                    c.min_blob_px)
+                if found is None:
+                    found = palm_center(prob, box, limits, c.skin_threshold, c.min_blob_px)
                 if found is None:
                     continue  # larger than a hand could be (002 constraints)
                 candidate = found

@@ -3,7 +3,10 @@
 CAMShift on a hand with a bare forearm settles on the whole elongated blob;
 :func:`continues_beyond` notices the skin going on past the window and
 :func:`distal_end` keeps the end of the blob where the skin stops (the hand),
-away from the end where the arm enters or touches the frame edge.
+away from the end where the arm enters or touches the frame edge. When the
+ends cannot be told apart (a speckled map, a skin-hued object at the hand's
+end), :func:`palm_center` keeps the skin around the palm, the peak of the
+distance transform.
 """
 
 from __future__ import annotations
@@ -39,6 +42,11 @@ class ForearmConfig:
     blob_step_px : int
         The blob's axis and free end are found from every ``blob_step_px``-th
         pixel in x and y (4x cheaper at 2, the centre moves < 1 px).
+    long_window : float
+        A CAMShift window longer than this many mean hand sizes may run down
+        a bare forearm whose speckled skin map the edge test misses, and is
+        cut as one (1.4: at 1.0 a hand whose fingers the window held was cut
+        too; measured on the ``hard`` scenes of ``benchmarks.bench_track``).
     """
 
     tip_quantile: float = 0.98
@@ -46,6 +54,7 @@ class ForearmConfig:
     continuation_ratio: float = 2.0
     edge_skin_threshold: float = 60.0
     blob_step_px: int = 2
+    long_window: float = 1.4
 
 
 @dataclass(frozen=True, eq=False)
@@ -189,3 +198,42 @@ def distal_end(
     x1, y1 = points[keep].max(axis=0)
     box = (int(x0), int(y0), int(x1 - x0) + step, int(y1 - y0) + step)
     return Candidate(center, box, float(weights[keep].sum()) * step * step)
+
+
+def palm_center(
+    prob: np.ndarray, region: Box, limits: HandLimits, skin_threshold: int, min_blob_px: int,
+) -> Candidate | None:
+    """The hand around the palm: the widest part of the skin in ``region``.
+
+    For a hand on a bare forearm whose ends :func:`distal_end` cannot tell
+    apart, the palm is still the peak of the distance transform (wider than
+    the forearm, which is wider than the fingers); the hand is the skin within
+    half a hand length of it.
+    """
+    x, y, w, h = region
+    patch = prob[y : y + h, x : x + w]
+    mask = (patch >= skin_threshold).astype(np.uint8)
+    if cv2.countNonZero(mask) < min_blob_px:
+        return None
+    # the skin map of a textured hand is speckled: close the holes first
+    mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
+    # a zero border: the region's edge is not skin going on
+    dist = cv2.distanceTransform(cv2.copyMakeBorder(mask, 1, 1, 1, 1, cv2.BORDER_CONSTANT, 0),
+                                 cv2.DIST_L2, 3)[1:-1, 1:-1]
+    _, radius, _, (px, py) = cv2.minMaxLoc(dist)
+    if radius < 2 or 2 * radius > float(limits.mean_size.min()):
+        return None  # no skin, or wider than a hand: not a palm
+    reach = 0.5 * float(limits.mean_size.max())
+    ys, xs = np.nonzero(patch >= skin_threshold)
+    near = (xs - px) ** 2 + (ys - py) ** 2 <= reach * reach
+    if near.sum() < min_blob_px:
+        return None
+    weights = patch[ys[near], xs[near]].astype(np.float64)
+    points = np.column_stack([xs[near] + x, ys[near] + y]).astype(np.float64)
+    center = weights @ points / weights.sum()
+    x0, y0 = points.min(axis=0)
+    x1, y1 = points.max(axis=0)
+    size = np.minimum([x1 - x0 + 1, y1 - y0 + 1], limits.max_size)
+    box = clip_box((center[0] - size[0] / 2, center[1] - size[1] / 2, size[0], size[1]),
+                   (prob.shape[1], prob.shape[0]))
+    return Candidate(center, box, float(weights.sum()))

@@ -160,6 +160,8 @@ class HandChooser:
         self.skin_map = np.zeros((self.size[1], self.size[0]), np.uint8)
         self.moving = np.zeros_like(self.skin_map, dtype=bool)
         self.blobs: list[Blob] = []
+        #: the skin blobs' labels in the scene map (0: not skin)
+        self.labels = np.zeros((self.size[1], self.size[0]), np.int32)
         self._switch_count = 0
         self._kernel = np.ones((3, 3), np.uint8)
         self._hand_area = float(np.prod(limits.mean_size)) * 0.6  # a hand fills ~60 % of its box
@@ -224,6 +226,7 @@ class HandChooser:
         s = self.config.scene_step
         count, labels, stats, centroids = cv2.connectedComponentsWithStats(
             mask.astype(np.uint8), connectivity=8)
+        self.labels = labels
         ys, xs = np.nonzero(self.moving)
         moving_labels = labels[ys, xs]
         moving = np.bincount(moving_labels, minlength=count)
@@ -257,15 +260,29 @@ class HandChooser:
         """Zero resting skin in a work map (``step`` frame px a pixel), in place.
 
         Skin that has been background for ``still_frames`` frames is a resting
-        thing, unless it lies in the tracked window: there the hand may hold
-        still.
+        thing. In the tracked window the hand may hold still where it has
+        become background (resting before it moves, or at the grasp), so there
+        the skin blobs that move are kept whole (a hand sliding over where it
+        rested moves only at its edges), and only the window's other blobs - a
+        resting hand or a box the window grew over - are suppressed; while no
+        blob in the window moves, all of it is kept.
         """
         c = self.config
-        resting = (self.still >= c.still_frames) & (self.skin_map >= self.skin_threshold)
+        skin = self.skin_map >= self.skin_threshold
+        resting = (self.still >= c.still_frames) & skin
         window = self._window(tracked)
         if window is not None:
             x, y, w, h = window
-            resting[y : y + h, x : x + w] = False
+            labels = self.labels[y : y + h, x : x + w]
+            moving = labels[self.moving[y : y + h, x : x + w] & skin[y : y + h, x : x + w]]
+            counts = np.bincount(moving, minlength=int(labels.max()) + 1)
+            counts[0] = 0
+            least = c.mover_hand_area * self._hand_area / (c.scene_step * c.scene_step)
+            active = counts >= 0.25 * least
+            if active.any():
+                resting[y : y + h, x : x + w] &= ~active[labels]
+            else:
+                resting[y : y + h, x : x + w] = False
         if not resting.any():
             return
         size = (prob.shape[1], prob.shape[0])

@@ -103,6 +103,39 @@ def test_bare_forearm_is_cut_at_the_hand() -> None:
     assert np.hypot(*(obs.center - hand)) < 15
 
 
+def test_a_patchy_bare_forearm_is_cut_at_the_palm() -> None:
+    # a textured hand and forearm back-project as speckled skin: the window's
+    # edge test sees too little skin to cut the arm, CAMShift's window runs
+    # down it; the palm (the widest part) still holds the hand
+    hand = np.array([330.0, 200.0])
+    rng = np.random.default_rng(3)
+    speckle = rng.random((SIZE[1], SIZE[0])) < 0.75
+
+    def arm(prob: np.ndarray) -> None:
+        cv2.line(prob, (330, 230), (250, 420), 220, 34)
+
+    tr = tracker()
+    tr.start((300, 160, 60, 80))
+    errors = []
+    for _ in range(8):
+        prob = blob_map(hand, axes=(30, 36), extra=[arm])
+        prob[speckle] = 0
+        obs = tr.update(prob)
+        errors.append(np.inf if obs.lost else float(np.hypot(*(obs.center - hand))))
+    assert max(errors[2:]) < 15, errors
+
+
+def test_a_speck_is_not_acquired_as_the_hand() -> None:
+    # recovery takes the hand-sized blob, not a speck nearer the forecast
+    def speck(prob: np.ndarray) -> None:
+        cv2.rectangle(prob, (318, 338), (326, 346), 255, -1)
+
+    tr = tracker()
+    obs = tr.update(blob_map((450, 330), extra=[speck]))
+    assert not obs.lost
+    assert np.hypot(*(obs.center - (450, 330))) < 3
+
+
 def test_blob_too_big_for_a_hand_is_not_acquired() -> None:
     def big(prob: np.ndarray) -> None:
         cv2.rectangle(prob, (20, 250), (220, 470), 255, -1)

@@ -102,6 +102,29 @@ def test_resting_skin_is_suppressed_outside_the_tracked_window() -> None:
     assert work[400 // 2, 300 // 2] == 200  # the tracked one
 
 
+def test_resting_skin_in_the_tracked_window_is_suppressed_once_the_hand_moves() -> None:
+    # the acting hand starts beside a resting hand and a skin box, and the
+    # tracked window (grown over them, as CAMShift's does) holds all three
+    resting, start, box = (230.0, 400.0), (320.0, 400.0), (360, 300)
+    tracked = (180, 280, 260, 180)
+    choice = chooser()
+    for _ in range(12):
+        choice.observe(scene([resting, start], box=box), tracked)
+    work = np.full((240, 320), 200, np.uint8)
+    choice.suppress(work, 2, tracked)
+    # nothing in the window moves: the hand may be resting there, all is kept
+    assert work[400 // 2, 230 // 2] == 200 and work[400 // 2, 320 // 2] == 200
+    for k in range(1, 4):
+        choice.observe(scene([resting, (start[0] + 4 * k, start[1] - 3 * k)], box=box), tracked)
+    work = np.full((240, 320), 200, np.uint8)
+    choice.suppress(work, 2, tracked)
+    assert work[400 // 2, 230 // 2] == 0  # the resting hand
+    assert work[320 // 2, 395 // 2] == 0  # the box
+    # the moving hand is kept whole, also where it still covers its old place
+    assert work[(400 - 9) // 2, (320 + 12) // 2] == 200
+    assert work[400 // 2, 320 // 2] == 200
+
+
 @pytest.mark.parametrize("hand, x", [("right", 120.0), ("left", 500.0)])
 def test_hand_option_keeps_to_one_side_of_the_face(hand: str, x: float) -> None:
     # a camera facing the subject sees the right hand left of the face

@@ -101,11 +101,12 @@ def test_webcam_scenes_meet_acceptance(tracked) -> None:
 
 
 def test_a_hard_scene_keeps_the_hand_mostly(tracked) -> None:
-    # several distractors at once (a floor against regression: the median
-    # hard scene of the benchmark is 0.7, RESULTS.md; it was 0.4)
+    # several distractors at once, a bare forearm among them (0.87 before the
+    # resting skin in the window was suppressed and the palm kept; the median
+    # hard scene of the benchmark is in RESULTS.md)
     result, truth = tracked["hard_9"]
     assert len(truth.distractors) >= 2
-    assert precision_at(result, truth) >= 0.6
+    assert precision_at(result, truth) >= 0.9
 
 
 def test_json_matches_spec(tracked) -> None:
