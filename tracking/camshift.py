@@ -353,9 +353,9 @@ class CamshiftTracker:
         """Recovery: the hand-like skin blob in ``region`` nearest the forecast."""
         c = self.config
         x, y, w, h = region
-        mask = (prob[y : y + h, x : x + w] >= c.skin_threshold).astype(np.uint8)
         # a textured hand back-projects as speckled skin: one blob once closed
-        mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, _CLOSE)
+        mask = cv2.morphologyEx((prob[y : y + h, x : x + w] >= c.skin_threshold).astype(np.uint8),
+                                cv2.MORPH_CLOSE, _CLOSE)
         count, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
         best: Candidate | None = None
         best_distance = np.inf

@@ -212,14 +212,14 @@ def palm_center(
     """
     x, y, w, h = region
     patch = prob[y : y + h, x : x + w]
-    mask = (patch >= skin_threshold).astype(np.uint8)
-    if cv2.countNonZero(mask) < min_blob_px:
+    skin = (patch >= skin_threshold).astype(np.uint8)
+    if cv2.countNonZero(skin) < min_blob_px:
         return None
-    # the skin map of a textured hand is speckled: close the holes first
-    mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
-    # a zero border: the region's edge is not skin going on
-    dist = cv2.distanceTransform(cv2.copyMakeBorder(mask, 1, 1, 1, 1, cv2.BORDER_CONSTANT, 0),
-                                 cv2.DIST_L2, 3)[1:-1, 1:-1]
+    # the skin map of a textured hand is speckled: close the holes first, and
+    # give it a zero border (the region's edge is not skin going on)
+    closed = np.zeros((skin.shape[0] + 2, skin.shape[1] + 2), np.uint8)
+    closed[1:-1, 1:-1] = cv2.morphologyEx(skin, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
+    dist = cv2.distanceTransform(closed, cv2.DIST_L2, 3)[1:-1, 1:-1]
     _, radius, _, (px, py) = cv2.minMaxLoc(dist)
     if radius < 2 or 2 * radius > float(limits.mean_size.min()):
         return None  # no skin, or wider than a hand: not a palm

@@ -226,7 +226,7 @@ class HandChooser:
         s = self.config.scene_step
         count, labels, stats, centroids = cv2.connectedComponentsWithStats(
             mask.astype(np.uint8), connectivity=8)
-        self.labels = labels
+        self.labels = np.asarray(labels, dtype=np.int32)
         ys, xs = np.nonzero(self.moving)
         moving_labels = labels[ys, xs]
         moving = np.bincount(moving_labels, minlength=count)
