@@ -18,7 +18,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from perception.errors import ImageReadError, TooFewFeatures
+from perception.errors import TooFewFeatures
+from perception.image_file import read_image
 
 
 @dataclass(frozen=True)
@@ -283,15 +284,7 @@ class ObjectLocator:
             The image has too few keypoints.
         """
         file = Path(path)
-        try:
-            data = np.frombuffer(file.read_bytes(), np.uint8)
-        except OSError as exc:
-            raise ImageReadError(f"{file}: expected an object template image, "
-                                 f"cannot read it ({exc.strerror})") from exc
-        image = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
-        if image is None:
-            raise ImageReadError(f"{file}: expected an object template image "
-                                 f"(PNG, JPEG, ...), found undecodable data")
+        image = read_image(file, "an object template image (PNG, JPEG, ...)")
         return cls(image, config, name=str(file))
 
     def locate(self, frame_bgr: np.ndarray,

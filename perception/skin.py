@@ -19,6 +19,7 @@ import numpy as np
 
 from perception._json_file import read_json, write_json
 from perception.errors import NoFaceFound, PerceptionError
+from perception.image_file import read_image
 
 __all__ = [
     "FORMAT_VERSION", "HUE_RANGE", "NoFaceFound", "SkinConfig", "SkinModel", "find_faces",
@@ -339,6 +340,23 @@ class SkinModel:
             "histogram": [float(v) for v in self.histogram_],
         }
         write_json(path, payload)
+
+    @classmethod
+    def from_file(cls, path: str | os.PathLike[str]) -> SkinModel:
+        """A saved model (``.json``, :meth:`load`), or one learned from an image of
+        skin only (PNG, JPEG, ...; :meth:`fit_image`): what ``track --skin`` takes.
+
+        Raises
+        ------
+        ImageReadError
+            When the image cannot be read or decoded.
+        PerceptionError
+            As :meth:`load`.
+        """
+        if os.fspath(path).lower().endswith(".json"):
+            return cls.load(path)
+        return cls().fit_image(read_image(
+            path, "an image of skin (PNG, JPEG, ...) or a skin model (.json)"))
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> SkinModel:

@@ -8,7 +8,7 @@ import cv2
 import numpy as np
 import pytest
 
-from perception.errors import PerceptionError
+from perception.errors import ImageReadError, PerceptionError
 from perception.skin import NoFaceFound, SkinConfig, SkinModel, find_faces, inner_box
 
 skimage_data = pytest.importorskip("skimage.data")
@@ -136,3 +136,20 @@ def test_skin_threshold_follows_the_model() -> None:
     assert narrow.threshold(0.5) == 255
     with pytest.raises(ValueError, match="coverage"):
         narrow.threshold(0.0)
+
+
+def test_from_file_takes_a_saved_model_or_an_image_of_skin(tmp_path) -> None:
+    image = np.zeros((20, 20, 3), np.uint8)
+    image[:] = (120, 150, 200)  # skin-like
+    cv2.imwrite(str(tmp_path / "skin.png"), image)
+    from_image = SkinModel.from_file(tmp_path / "skin.png")
+    assert from_image.back_project(image).min() == 255
+    from_image.save(tmp_path / "skin.json")
+    np.testing.assert_allclose(np.asarray(SkinModel.from_file(tmp_path / "skin.json").histogram_),
+                               np.asarray(from_image.histogram_))
+    (tmp_path / "noise.png").write_bytes(b"not an image")
+    with pytest.raises(ImageReadError, match=r"noise.png: expected an image of skin .*"
+                                             r"undecodable"):
+        SkinModel.from_file(tmp_path / "noise.png")
+    with pytest.raises(ImageReadError, match=r"gone.png: expected an image of skin.*cannot read"):
+        SkinModel.from_file(tmp_path / "gone.png")
