@@ -13,11 +13,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import click
-import numpy as np
 
 from datasets.errors import DatasetError
 from datasets.output import OutputPlan
-from datasets.session import Phase
 from prehension._cli_common import (
     Source,
     emit_json,
@@ -142,6 +140,7 @@ def track(videos: tuple[Path, ...], object_image: Path | None, out: Path | None,
     PyAV is installed (else mp4v, with a note).
     """
     from datasets.loader import VIDEO_SUFFIXES
+    from perception.skin import SkinModel
     from prehension import pipeline
     from tracking.frames import DEFAULT_STRIDE
 
@@ -164,7 +163,7 @@ def track(videos: tuple[Path, ...], object_image: Path | None, out: Path | None,
         ObjectLocator.from_image_file(object_image)  # a bad template stops the run now
     job = _TrackJob(
         object_image=None if object_image is None else workers.worker_path(object_image),
-        skin=_skin_model(skin_image) if skin_image is not None else None,
+        skin=SkinModel.from_file(skin_image) if skin_image is not None else None,
         model=pipeline.Model.load(model_path) if model_path is not None else None,
         frame_progress=workers.in_process,
         hand=hand,
@@ -177,11 +176,9 @@ def track(videos: tuple[Path, ...], object_image: Path | None, out: Path | None,
         for (video, done), target, drawn in zip(tracked, outs, annotated, strict=True):
             result, classified = done.result, done.classified
             if drawn is not None:
-                from tracking.annotate import H264, write_annotated
+                from tracking.annotate import H264
 
-                phases, probabilities = _overlay(result, classified)
-                codec = write_annotated(video, result, plan.stage(drawn), phases=phases,
-                                        probabilities=probabilities)
+                codec = pipeline.annotate_video(video, result, plan.stage(drawn), classified)
                 if codec != H264:
                     click.echo(f"prehension: note: {drawn} is {codec} video (browsers do not "
                                "play it); install PyAV for H.264: pip install "
@@ -255,18 +252,11 @@ def _outputs(videos: tuple[Path, ...], out: Path | None, suffixes: tuple[str, ..
 def _track_one(source: Source, job: _TrackJob) -> _Tracked:
     """Track one video and classify it with ``--model`` (a task of ``track``)."""
     from prehension import pipeline
-    from tracking.hand_choice import HandChoiceConfig
-    from tracking.video import TrackConfig, track_video
 
-    locator = None
-    if job.object_image is not None:
-        from perception.sift import ObjectLocator
-
-        locator = ObjectLocator.from_image_file(job.object_image)
     label = f"Tracking {Path(source.name).name}"
     with (progress_callback(label) if job.frame_progress else nullcontext()) as advance:
-        result = track_video(source.path, skin=job.skin, locator=locator, progress=advance,
-                             config=TrackConfig(hand_choice=HandChoiceConfig(hand=job.hand)))
+        result = pipeline.track(source.path, object_image=job.object_image, skin=job.skin,
+                                hand=job.hand, progress=advance)
     classified = None
     if job.model is not None:
         session = pipeline.camera_session(source.path, result)
@@ -295,36 +285,6 @@ def _track_lines(video: Path, tracked: _Tracked, as_json: bool,
                  f"{result.fps:.0f} fps")
     lines.extend(f"wrote {path}" for path in written if path is not None)
     return lines
-
-
-def _overlay(
-    result: Any, classified: pipeline.Classification | None
-) -> tuple[list[Phase], list[tuple[float, dict[str, float]]] | None]:
-    """What the annotated video shows: reach until the grasp, then manipulation,
-    and the posterior of each 7-frame step from the moment it is known."""
-    from tasks.grasp_event import camera_phases
-
-    phases = list(camera_phases(result.camera)[0])
-    if classified is None:
-        return phases, None
-    return phases, [(s.t_end, dict(s.posterior)) for s in classified.recognition.steps]
-
-
-def _skin_model(path: Path) -> Any:
-    """A skin model from ``--skin``: a saved model (.json) or an image of skin."""
-    import cv2
-
-    from perception.errors import ImageReadError
-    from perception.skin import SkinModel
-
-    if path.suffix.lower() == ".json":
-        return SkinModel.load(path)
-    data = np.frombuffer(path.read_bytes(), np.uint8)
-    image = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
-    if image is None:
-        raise ImageReadError(f"{path}: expected an image of skin (PNG, JPEG, ...) or a "
-                             "skin model (.json), found undecodable data")
-    return SkinModel().fit_image(image)
 
 
 def register(group: click.Group) -> None:

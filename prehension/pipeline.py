@@ -65,17 +65,81 @@ def track_session(
     progress: Callable[[int, int], None] | None = None,
 ) -> Session:
     """Run the camera path on a video and return the session of its camera track."""
-    import cv2
+    return camera_session(video, track(video, object_image=object_image, progress=progress),
+                          labels)
 
-    from tracking.video import track_video
 
-    template = None
+def track(
+    video: str | os.PathLike[str],
+    *,
+    object_image: str | os.PathLike[str] | None = None,
+    skin: Any = None,
+    hand: str = "auto",
+    progress: Callable[[int, int], None] | None = None,
+) -> Any:
+    """The camera path on one video (:func:`tracking.video.track_video`).
+
+    Parameters
+    ----------
+    video : path-like
+    object_image : path-like, optional
+        The template of the object to locate
+        (:meth:`perception.sift.ObjectLocator.from_image_file`); without it
+        no object is tracked and there is no grasp frame.
+    skin : perception.skin.SkinModel, optional
+        Learned from the faces of the first frames when None.
+    hand : {"auto", "left", "right"}
+        Which hand to track (:class:`tracking.hand_choice.HandChoiceConfig`).
+    progress : callable(index, total), optional
+
+    Returns
+    -------
+    tracking.video.TrackResult
+
+    Raises
+    ------
+    ImageReadError, TooFewFeatures
+        A bad object template.
+    VideoError, NoFaceFound
+        As :func:`tracking.video.track_video`.
+    """
+    from tracking.hand_choice import HandChoiceConfig
+    from tracking.video import TrackConfig, track_video
+
+    locator = None
     if object_image is not None:
-        template = cv2.imread(str(object_image), cv2.IMREAD_COLOR)
-        if template is None:
-            raise DatasetError(f"{object_image}: expected a readable image file (--object)")
-    result = track_video(video, template_bgr=template, progress=progress)
-    return camera_session(video, result, labels)
+        from perception.sift import ObjectLocator
+
+        locator = ObjectLocator.from_image_file(object_image)
+    return track_video(video, skin=skin, locator=locator, progress=progress,
+                       config=TrackConfig(hand_choice=HandChoiceConfig(hand=hand)))
+
+
+def annotate_video(video: str | os.PathLike[str], result: Any,
+                   out: str | os.PathLike[str],
+                   classification: Classification | None = None) -> str:
+    """Write ``video`` with its tracks drawn on it to ``out``: the phases of the
+    track (reach until the grasp, then manipulation:
+    :func:`tasks.grasp_event.camera_phases`) and, with a ``classification``,
+    the posterior of each step from the moment it is known.
+
+    Returns
+    -------
+    str
+        The codec written (:func:`tracking.annotate.write_annotated`).
+
+    Raises
+    ------
+    VideoError
+        As :func:`tracking.annotate.write_annotated`.
+    """
+    from tasks.grasp_event import camera_phases
+    from tracking.annotate import write_annotated
+
+    phases = list(camera_phases(result.camera)[0])
+    probabilities = None if classification is None else [
+        (step.t_end, dict(step.posterior)) for step in classification.recognition.steps]
+    return write_annotated(video, result, out, phases=phases, probabilities=probabilities)
 
 
 def camera_session(
@@ -355,6 +419,7 @@ def session_start(session: Session) -> float:
 
 __all__ = [
     "TARGETS", "Classification", "Model", "ModelMismatchError", "StepConfig", "camera_session",
-    "check_target", "classify", "general_trajectories", "load", "recogniser_config",
-    "seen_until", "session_start", "step_config", "track_session", "train",
+    "annotate_video", "check_target", "classify", "general_trajectories", "load",
+    "recogniser_config", "seen_until", "session_start", "step_config", "track", "track_session",
+    "train",
 ]
