@@ -5,10 +5,12 @@ A model file is one JSON object::
     {"format": "prehension-model", "version": 2, "digest": "sha256:...", ...payload...}
 
 The payload is whatever the trainer stores (configuration, learning tables,
-fusion weights, class prototypes); numpy arrays inside it are written as
-nested lists (:func:`encode_array`). Writing is atomic, so a failed save never
-leaves half a file; reading checks the format, the version and the digest and
-raises :class:`ModelMismatchError` naming the file and what was expected.
+fusion weights, the grasp types' glove prototypes); numpy arrays inside it are
+written as nested lists (:func:`encode_array`). Writing is atomic, so a failed
+save never leaves half a file; reading checks the format and the version (both
+through :mod:`datasets.json_file`, the reader and writer of every versioned
+JSON file), then the digest, and raises :class:`ModelMismatchError` naming the
+file and what was expected.
 
 ``digest`` is the SHA-256 of the payload's canonical JSON (keys sorted, no
 spaces; :func:`content_digest`): a file changed after it was written - by
@@ -24,12 +26,11 @@ import hashlib
 import json
 import os
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from datasets.output import atomic_write
+from datasets.json_file import read_json, write_json
 from fusion.errors import ModelMismatchError
 
 MODEL_FORMAT = "prehension-model"
@@ -115,12 +116,8 @@ def save_model(path: str | os.PathLike[str], payload: Mapping[str, Any]) -> None
         raise ModelMismatchError(
             f"{path}: payload must not use the reserved key {reserved[0]!r}", path
         )
-    # Serialise before opening the file so a bad payload leaves nothing behind.
-    document = {"format": MODEL_FORMAT, "version": MODEL_VERSION,
-                DIGEST_KEY: content_digest(payload), **payload}
-    text = json.dumps(document, default=_to_json, allow_nan=False, indent=1)
-    with atomic_write(path, "w") as handle:
-        handle.write(text + "\n")
+    write_json(path, {"format": MODEL_FORMAT, "version": MODEL_VERSION,
+                      DIGEST_KEY: content_digest(payload), **payload}, default=_to_json)
 
 
 def load_model(path: str | os.PathLike[str], *, required: Sequence[str] = ()) -> dict[str, Any]:
@@ -146,43 +143,10 @@ def load_model(path: str | os.PathLike[str], *, required: Sequence[str] = ()) ->
         or it lacks a required key.
     """
     name = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as error:
-        raise ModelMismatchError(
-            f"{name}: cannot read model file ({error.strerror})", path
-        ) from None
-    except UnicodeDecodeError:
-        raise ModelMismatchError(
-            f"{name}: expected a JSON model file, found binary data", path
-        ) from None
-    try:
-        document = json.loads(text, parse_constant=_no_constant)
-    except json.JSONDecodeError as error:
-        raise ModelMismatchError(
-            f"{name}:{error.lineno}: expected a JSON model file ({error.msg})", path
-        ) from None
-    except _NonFinite as error:
-        raise ModelMismatchError(
-            f"{name}: expected finite numbers, found {error.args[0]}", path) from None
-    if not isinstance(document, dict):
-        raise ModelMismatchError(f"{name}: expected a JSON object at the top level", path)
-    if document.get("format") != MODEL_FORMAT:
-        raise ModelMismatchError(
-            f"{name}: field 'format': expected {MODEL_FORMAT!r}, found {document.get('format')!r}",
-            path,
-        )
-    version = document.get("version")
-    if not isinstance(version, int) or isinstance(version, bool) or version < 1:
-        raise ModelMismatchError(
-            f"{name}: field 'version': expected a positive integer, found {version!r}", path
-        )
-    if version > MODEL_VERSION:
-        raise ModelMismatchError(
-            f"{name}: model file version {version} is newer than this program reads "
-            f"(up to {MODEL_VERSION}); upgrade prehension",
-            path,
-        )
+    document = read_json(path, what="model file", file_format=MODEL_FORMAT,
+                         version=MODEL_VERSION,
+                         error=lambda message: ModelMismatchError(message, path))
+    version = document["version"]
     if version < MODEL_VERSION:
         raise ModelMismatchError(
             f"{name}: model file version {version} has no content digest; train the model "
@@ -197,15 +161,6 @@ def load_model(path: str | os.PathLike[str], *, required: Sequence[str] = ()) ->
     if missing:
         raise ModelMismatchError(f"{name}: missing field {missing[0]!r}", path)
     return document
-
-
-class _NonFinite(ValueError):
-    pass
-
-
-def _no_constant(name: str) -> Any:
-    # json reads NaN and Infinity by default; a model holds finite numbers only
-    raise _NonFinite(name)
 
 
 def check_compatible(

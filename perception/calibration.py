@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from perception._json_file import read_json, write_json
+from datasets.json_file import read_json, write_json
 from perception.errors import CalibrationError
 
 _FORMAT = "prehension.calibration"
@@ -167,7 +167,8 @@ class Calibration:
         CalibrationError
             The file cannot be read, is not JSON, or a field is wrong.
         """
-        data = read_json(path, "calibration file", error=CalibrationError)
+        data = read_json(path, what="calibration file", file_format=_FORMAT, version=_VERSION,
+                         error=CalibrationError)
         return cls.from_dict(data, source=str(path))
 
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from perception._json_file import read_json, write_json
+from datasets.json_file import read_json, write_json
 from perception.errors import PerceptionError
 
 Box = tuple[int, int, int, int]
@@ -300,7 +300,8 @@ class KinematicConstraints:
             When the file is unreadable or a field is missing or malformed (named).
         """
         where = str(path)
-        payload = read_json(path, "constraints file", "prehension.constraints")
+        payload = read_json(path, what="constraints file", file_format="prehension.constraints",
+                            version=1, error=PerceptionError)
         prior = cls(
             n_std=float(payload.get("n_std", 3.0)), min_std=float(payload.get("min_std", 0.05))
         )

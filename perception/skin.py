@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass, fields
 import cv2
 import numpy as np
 
-from perception._json_file import read_json, write_json
+from datasets.json_file import read_json, write_json
 from perception.errors import NoFaceFound, PerceptionError
 from perception.image_file import read_image
 
@@ -368,7 +368,8 @@ class SkinModel:
             When the file is missing, not JSON, or a field is wrong (named).
         """
         where = str(path)
-        payload = read_json(path, "skin model", "prehension.skin")
+        payload = read_json(path, what="skin model", file_format="prehension.skin",
+                            version=FORMAT_VERSION, error=PerceptionError)
         known = {f.name for f in fields(SkinConfig)}
         raw_config = payload.get("config", {})
         if not isinstance(raw_config, dict) or set(raw_config) - known:

@@ -111,7 +111,7 @@ def test_save_load_round_trip(tmp_path):
 def test_damaged_calibration_file_names_file_and_field(tmp_path):
     path = tmp_path / "calib.json"
     path.write_text("{not json")
-    with pytest.raises(CalibrationError, match=r"calib\.json:1: expected JSON"):
+    with pytest.raises(CalibrationError, match=r"calib\.json:1: expected a JSON calibration file"):
         Calibration.load(path)
     good = fit_projection(workspace(np.random.default_rng(4), 8),
                           project(true_camera(), workspace(np.random.default_rng(4), 8)))

@@ -82,13 +82,14 @@ def test_save_load_round_trip(tmp_path, astronaut: np.ndarray) -> None:
 def test_load_errors(tmp_path) -> None:
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")
-    with pytest.raises(PerceptionError, match=r"bad.json:1: expected JSON"):
+    with pytest.raises(PerceptionError, match=r"bad.json:1: expected a JSON skin model"):
         SkinModel.load(bad)
     short = tmp_path / "short.json"
-    short.write_text(json.dumps({"format": "prehension.skin", "config": {}, "histogram": [1, 2]}))
+    short.write_text(json.dumps({"format": "prehension.skin", "version": 1, "config": {},
+                                 "histogram": [1, 2]}))
     with pytest.raises(PerceptionError, match=r"short.json: field 'histogram': expected 30"):
         SkinModel.load(short)
-    with pytest.raises(PerceptionError, match="expected a readable skin model"):
+    with pytest.raises(PerceptionError, match="missing.json: cannot read skin model"):
         SkinModel.load(tmp_path / "missing.json")
 
 
