@@ -13,16 +13,13 @@ slice ``i`` holding samples ``b[i]:b[i + 1]``, ``b[0] == 0`` and
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Literal
-
 import numpy as np
 
 from tasks import _signal
 from tasks._checks import check_length, check_points
 from tasks.errors import TaskError, TrajectoryTooShort
 
-#: Rescaling modes of :class:`PreprocessConfig`.
+#: Rescaling modes of :func:`rescale_transform`.
 RESCALE_MODES = ("per-axis", "uniform", "none")
 
 #: Trajectories may be 2-D (image plane) or 3-D (tracker).
@@ -42,7 +39,8 @@ def rescale_transform(
     ----------
     points : ndarray, shape (n, d), d in {2, 3}
     mode : {"per-axis", "uniform", "none"}
-        As :class:`PreprocessConfig`.
+        ``"per-axis"``: every axis to [0, size] (000 eq. 1); ``"uniform"``: one
+        factor for all axes (keeps the shape); ``"none"``: keep the units.
     size : float
         The new extent.
 
@@ -320,63 +318,3 @@ def resample_by_time(t: np.ndarray, points: np.ndarray, n: int) -> np.ndarray:
         raise TaskError(f"n: expected an integer >= 2, got {n}")
     targets = np.linspace(t[0], t[-1], n)
     return np.column_stack([np.interp(targets, t, points[:, a]) for a in range(points.shape[1])])
-
-
-@dataclass(frozen=True)
-class PreprocessConfig:
-    """How :func:`preprocess` prepares a trajectory (defaults: the papers' choices).
-
-    Attributes
-    ----------
-    rescale : {"per-axis", "uniform", "none"}
-        ``"per-axis"``: every axis to [0, 1] (000 eq. 1); ``"uniform"``: one
-        factor for all axes (keeps the shape); ``"none"``: keep the units.
-    filter_half_width : int
-        Half width of the centred mean filter (4: a 9-point mean).
-    n_slices : int
-        Slices of equal arc length the trajectory will be split into (8); the
-        trajectory must have at least ``2 * n_slices`` samples.
-    """
-
-    rescale: Literal["per-axis", "uniform", "none"] = "per-axis"
-    filter_half_width: int = 4
-    n_slices: int = 8
-
-    def __post_init__(self) -> None:
-        if self.rescale not in RESCALE_MODES:
-            raise TaskError(f"rescale: expected one of {RESCALE_MODES}, got {self.rescale!r}")
-        if self.filter_half_width < 0:
-            raise TaskError(
-                f"filter_half_width: expected an integer >= 0, got {self.filter_half_width}"
-            )
-        if self.n_slices < 1:
-            raise TaskError(f"n_slices: expected an integer >= 1, got {self.n_slices}")
-
-
-def preprocess(points: np.ndarray, config: PreprocessConfig | None = None) -> np.ndarray:
-    """Rescale, then smooth a trajectory, in the order of 000 §IV.A.
-
-    Parameters
-    ----------
-    points : ndarray, shape (n, d), d in {2, 3}
-    config : PreprocessConfig, optional
-        Defaults to ``PreprocessConfig()`` (per-axis size 1, 9-point mean).
-
-    Returns
-    -------
-    ndarray, shape (n, d)
-        Ready for :func:`slice_boundaries` with ``config.n_slices``; map other
-        positions (the object) with :func:`rescale_transform` of the raw points.
-
-    Raises
-    ------
-    TrajectoryTooShort
-        When there are fewer than ``2 * config.n_slices`` samples.
-    TaskError
-        When ``points`` is not a finite trajectory.
-    """
-    config = config or PreprocessConfig()
-    points = check_points(points, dims=_DIMS)
-    check_length(points, 2 * config.n_slices, "points", f"{config.n_slices} slices")
-    offset, scale = rescale_transform(points, config.rescale)
-    return mean_filter((points - offset) * scale, config.filter_half_width)

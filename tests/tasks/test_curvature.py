@@ -18,7 +18,7 @@ from tasks.curvature import (
     slice_probabilities,
 )
 from tasks.errors import TaskError, TrajectoryTooShort
-from tasks.preprocess import preprocess, rescale_transform, slice_boundaries
+from tasks.preprocess import mean_filter, rescale_transform, slice_boundaries
 
 DOWN, LINE, UP = (CURVATURE_2D.index(n) for n in ("down", "line", "up"))
 
@@ -151,7 +151,7 @@ def test_default_tolerance_is_not_degenerate_on_the_real_wrist_trajectories(
         assert session.tracker is not None
         raw = session.tracker.positions[:, 0]
         offset, scale = rescale_transform(raw)
-        points = preprocess(raw)
+        points = mean_filter((raw - offset) * scale, 4)  # 000 §IV.A: rescale, then smooth
         center = (np.asarray(session.truth_events[0].position) - offset) * scale
         slice_sizes.append(np.diff(slice_boundaries(points)))
         labels.append(curvature_3d(points, center))

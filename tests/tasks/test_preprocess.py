@@ -9,10 +9,8 @@ import pytest
 
 from tasks.errors import TaskError, TrajectoryTooShort
 from tasks.preprocess import (
-    PreprocessConfig,
     arc_length,
     mean_filter,
-    preprocess,
     resample_by_arc_length,
     resample_by_time,
     rescale_per_axis,
@@ -44,8 +42,14 @@ def test_rescale_transform_maps_the_object_like_the_trajectory() -> None:
     modes: tuple[Literal["per-axis", "uniform", "none"], ...] = ("per-axis", "uniform", "none")
     for mode in modes:
         offset, scale = rescale_transform(points, mode)
-        config = PreprocessConfig(rescale=mode, filter_half_width=0)
-        np.testing.assert_allclose(preprocess(points, config), (points - offset) * scale)
+        scaled = (points - offset) * scale
+        extent = np.ptp(points, axis=0)
+        if mode == "per-axis":
+            np.testing.assert_allclose(np.ptp(scaled, axis=0), 1.0)
+        elif mode == "uniform":
+            np.testing.assert_allclose(np.ptp(scaled, axis=0), extent / extent.max())
+        else:
+            np.testing.assert_array_equal(scaled, points)
     with pytest.raises(TaskError, match="mode: expected one of"):
         rescale_transform(points, "log")
 
@@ -83,8 +87,8 @@ def test_too_short_trajectories_say_how_many_samples_were_needed() -> None:
     needed = "points: needed at least 16 samples for 8 slices, given 10"
     with pytest.raises(TrajectoryTooShort, match=needed):
         slice_boundaries(np.zeros((10, 3)), 8)
-    with pytest.raises(TrajectoryTooShort, match="given 5"):
-        preprocess(np.zeros((5, 3)))
+    with pytest.raises(TrajectoryTooShort, match="given 0"):
+        rescale_transform(np.zeros((0, 3)))
     with pytest.raises(TaskError, match=r"expected an array of shape \(n, 2\) or \(n, 3\)"):
         arc_length(np.zeros((5, 4)))
     with pytest.raises(TaskError, match="finite"):
@@ -113,12 +117,3 @@ def test_resample_by_time_interpolates_linearly() -> None:
     np.testing.assert_allclose(resample_by_time(t, points, 4), [[0, 0], [1, 2], [2, 2], [3, 2]])
     with pytest.raises(TaskError, match="strictly increasing"):
         resample_by_time(np.array([0.0, 0.0, 1.0]), points, 4)
-
-
-def test_preprocess_rescales_then_smooths() -> None:
-    rng = np.random.default_rng(7)
-    points = np.cumsum(rng.normal(size=(40, 3)), axis=0)
-    out = preprocess(points)
-    np.testing.assert_allclose(out, mean_filter(rescale_per_axis(points), 4))
-    with pytest.raises(TaskError, match="rescale: expected one of"):
-        PreprocessConfig(rescale="log")  # type: ignore[arg-type]
