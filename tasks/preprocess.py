@@ -31,6 +31,10 @@ def rescale_transform(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Offset and per-axis factor of a rescaling, ``R = (c - offset) * scale``.
 
+    Per axis this is 000 eq. 1 (001 eq. 1),
+    ``R_a = size / (max_a - min_a) * (c_a - min_a)``; an axis along which the
+    trajectory does not move (zero range) maps to 0.
+
     Apply the same transform to other positions in the trajectory's frame
     (e.g. the object position that :func:`tasks.curvature.curvature_3d`
     takes as its centre) so that they stay aligned with the rescaled points.
@@ -70,63 +74,6 @@ def rescale_transform(
         extent = np.full_like(extent, extent.max())
     # A motionless axis has no scale: map it to 0 instead of dividing by 0.
     return low, np.divide(size, extent, out=np.zeros_like(extent), where=extent > 0)
-
-
-def rescale_per_axis(points: np.ndarray, size: float = 1.0) -> np.ndarray:
-    """Rescale every axis independently to ``[0, size]`` (000 eq. 1, 001 eq. 1).
-
-    ``R_a = size / (max_a - min_a) * (c_a - min_a)``. An axis along which the
-    trajectory does not move (zero range) maps to 0.
-
-    Parameters
-    ----------
-    points : ndarray, shape (n, d), d in {2, 3}, any length unit
-    size : float
-        The new extent ``X`` of every axis.
-
-    Returns
-    -------
-    ndarray, shape (n, d), units of ``size``
-
-    Raises
-    ------
-    TaskError
-        When ``points`` is not a finite ``(n, 2)`` or ``(n, 3)`` array or is empty.
-
-    Examples
-    --------
-    >>> rescale_per_axis(np.array([[0.0, 5.0], [2.0, 5.0], [4.0, 5.0]]))
-    array([[0. , 0. ],
-           [0.5, 0. ],
-           [1. , 0. ]])
-    """
-    offset, scale = rescale_transform(points, "per-axis", size)
-    return (np.asarray(points, dtype=float) - offset) * scale
-
-
-def rescale_uniform(points: np.ndarray, size: float = 1.0) -> np.ndarray:
-    """Rescale with one factor for all axes, so that the largest range becomes ``size``.
-
-    Unlike :func:`rescale_per_axis` this keeps the trajectory's shape (a
-    shallow arc stays shallow); each axis is shifted to start at 0.
-
-    Parameters
-    ----------
-    points : ndarray, shape (n, d), d in {2, 3}
-    size : float
-        The new extent of the longest axis.
-
-    Returns
-    -------
-    ndarray, shape (n, d)
-
-    Raises
-    ------
-    TaskError
-        When ``points`` is not a finite ``(n, 2)`` or ``(n, 3)`` array or is empty.
-    """
-    offset, scale = rescale_transform(points, "uniform", size)
-    return (np.asarray(points, dtype=float) - offset) * scale
 
 
 def mean_filter(points: np.ndarray, half_width: int = 4) -> np.ndarray:

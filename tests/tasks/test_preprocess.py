@@ -13,9 +13,7 @@ from tasks.preprocess import (
     mean_filter,
     resample_by_arc_length,
     resample_by_time,
-    rescale_per_axis,
     rescale_transform,
-    rescale_uniform,
     slice_boundaries,
     slice_by_period,
 )
@@ -25,15 +23,18 @@ def test_rescale_per_axis_follows_eq_1_and_maps_a_flat_axis_to_zero() -> None:
     points = np.array([[1.0, 10.0, 3.0], [3.0, 20.0, 3.0], [2.0, 40.0, 3.0]])
     # R = X / (max - min) * (cur - min), X = 2
     expected = np.array([[0.0, 0.0, 0.0], [2.0, 2 / 3, 0.0], [1.0, 2.0, 0.0]])
-    np.testing.assert_allclose(rescale_per_axis(points, size=2.0), expected)
+    offset, scale = rescale_transform(points, "per-axis", size=2.0)
+    np.testing.assert_allclose((points - offset) * scale, expected)
 
 
 def test_rescale_uniform_keeps_the_shape() -> None:
     points = np.array([[0.0, 0.0, 0.0], [4.0, 1.0, 0.0], [8.0, 2.0, 0.0]])
-    scaled = rescale_uniform(points)
+    offset, scale = rescale_transform(points, "uniform")
+    scaled = (points - offset) * scale
     np.testing.assert_allclose(scaled[:, 0], [0.0, 0.5, 1.0])
     np.testing.assert_allclose(scaled[:, 1], [0.0, 0.125, 0.25])
-    np.testing.assert_allclose(rescale_uniform(np.ones((4, 3))), np.zeros((4, 3)))
+    offset, scale = rescale_transform(np.ones((4, 3)), "uniform")
+    np.testing.assert_allclose((np.ones((4, 3)) - offset) * scale, np.zeros((4, 3)))
 
 
 def test_rescale_transform_maps_the_object_like_the_trajectory() -> None:
