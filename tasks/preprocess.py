@@ -3,8 +3,9 @@
 The papers compare trajectories by their shape, not their timing or size
 (000 §IV.A): each trajectory is rescaled to size 1 per axis (000 eq. 1,
 001 eq. 1), smoothed by a 9-point centred mean (4 samples before, 4 after),
-and split into 8 slices of equal arc length (001 Fig. 5). The camera path
-slices by periods of 7 frames instead (002, "Curvature Trajectory Learning").
+and split into 8 slices of equal arc length (001 Fig. 5). The camera path's
+periods of 7 frames (002, "Curvature Trajectory Learning") are the ``period``
+layout of :mod:`tasks.steps`.
 
 Slices are given as *boundaries*: an int array ``b`` of length ``k + 1`` with
 slice ``i`` holding samples ``b[i]:b[i + 1]``, ``b[0] == 0`` and
@@ -17,7 +18,7 @@ import numpy as np
 
 from tasks import _signal
 from tasks._checks import check_length, check_points
-from tasks.errors import TaskError, TrajectoryTooShort
+from tasks.errors import TaskError
 
 #: Rescaling modes of :func:`rescale_transform`.
 RESCALE_MODES = ("per-axis", "uniform", "none")
@@ -163,37 +164,6 @@ def slice_boundaries(points: np.ndarray, n_slices: int = 8) -> np.ndarray:
         targets = s[-1] * np.arange(n_slices) / n_slices
         boundaries = np.append(np.searchsorted(s, targets, side="left"), n).astype(np.int64)
     return boundaries
-
-
-def slice_by_period(n_points: int, period: int = 7) -> np.ndarray:
-    """Split ``n_points`` samples into consecutive periods of ``period`` frames (002).
-
-    The last period holds the remainder when ``n_points`` is not a multiple of
-    ``period``.
-
-    Parameters
-    ----------
-    n_points : int
-        Number of samples (video frames).
-    period : int
-        Frames per period (7 in 002).
-
-    Returns
-    -------
-    ndarray, shape (ceil(n_points / period) + 1,), int64
-
-    Raises
-    ------
-    TrajectoryTooShort
-        When ``n_points < 1``.
-    TaskError
-        When ``period < 1``.
-    """
-    if period < 1:
-        raise TaskError(f"period: expected an integer >= 1, got {period}")
-    if n_points < 1:
-        raise TrajectoryTooShort("n_points", 1, n_points, "periods")
-    return np.append(np.arange(0, n_points, period), n_points).astype(np.int64)
 
 
 def resample_by_arc_length(points: np.ndarray, n: int) -> np.ndarray:

@@ -15,7 +15,6 @@ from tasks.preprocess import (
     resample_by_time,
     rescale_transform,
     slice_boundaries,
-    slice_by_period,
 )
 
 
@@ -94,13 +93,6 @@ def test_too_short_trajectories_say_how_many_samples_were_needed() -> None:
         arc_length(np.zeros((5, 4)))
     with pytest.raises(TaskError, match="finite"):
         arc_length(np.full((5, 3), np.nan))
-
-
-def test_slice_by_period_uses_seven_frames_and_keeps_the_remainder() -> None:
-    np.testing.assert_array_equal(slice_by_period(20), [0, 7, 14, 20])
-    np.testing.assert_array_equal(slice_by_period(14), [0, 7, 14])
-    with pytest.raises(TrajectoryTooShort):
-        slice_by_period(0)
 
 
 def test_resample_by_arc_length_spaces_points_equally() -> None:
