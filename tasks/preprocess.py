@@ -200,38 +200,3 @@ def resample_by_arc_length(points: np.ndarray, n: int) -> np.ndarray:
     s, points = s[moving], points[moving]
     targets = np.linspace(0.0, s[-1], n)
     return np.column_stack([np.interp(targets, s, points[:, a]) for a in range(points.shape[1])])
-
-
-def resample_by_time(t: np.ndarray, points: np.ndarray, n: int) -> np.ndarray:
-    """Resample a trajectory at ``n`` instants equally spaced between its first and last time.
-
-    Parameters
-    ----------
-    t : ndarray, shape (m,), seconds, strictly increasing
-    points : ndarray, shape (m, d), d in {2, 3}
-    n : int
-        Number of output samples (>= 2).
-
-    Returns
-    -------
-    ndarray, shape (n, d)
-
-    Raises
-    ------
-    TrajectoryTooShort
-        When there are fewer than 2 samples.
-    TaskError
-        When ``t`` and ``points`` differ in length, ``t`` is not strictly
-        increasing, or ``n < 2``.
-    """
-    points = check_points(points, dims=_DIMS)
-    t = np.asarray(t, dtype=float)
-    if t.shape != (len(points),):
-        raise TaskError(f"t: expected shape ({len(points)},) to match points, got {t.shape}")
-    check_length(points, 2, "points", "resampling")
-    if not np.all(np.diff(t) > 0):
-        raise TaskError("t: expected strictly increasing times")
-    if n < 2:
-        raise TaskError(f"n: expected an integer >= 2, got {n}")
-    targets = np.linspace(t[0], t[-1], n)
-    return np.column_stack([np.interp(targets, t, points[:, a]) for a in range(points.shape[1])])

@@ -12,7 +12,6 @@ from tasks.preprocess import (
     arc_length,
     mean_filter,
     resample_by_arc_length,
-    resample_by_time,
     rescale_transform,
     slice_boundaries,
 )
@@ -102,11 +101,3 @@ def test_resample_by_arc_length_spaces_points_equally() -> None:
         resampled, [[0, 0, 0], [1, 0, 0], [1, 1, 0], [1, 2, 0], [1, 3, 0]], atol=1e-12
     )
     np.testing.assert_allclose(np.diff(arc_length(resampled)), 1.0)
-
-
-def test_resample_by_time_interpolates_linearly() -> None:
-    t = np.array([0.0, 1.0, 3.0])
-    points = np.array([[0.0, 0.0], [1.0, 2.0], [3.0, 2.0]])
-    np.testing.assert_allclose(resample_by_time(t, points, 4), [[0, 0], [1, 2], [2, 2], [3, 2]])
-    with pytest.raises(TaskError, match="strictly increasing"):
-        resample_by_time(np.array([0.0, 0.0, 1.0]), points, 4)
