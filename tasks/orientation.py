@@ -14,7 +14,6 @@ import numpy as np
 
 from datasets.rotations import quaternion_to_matrix
 from tasks._checks import check_length, check_points
-from tasks.curvature import feature_counts
 from tasks.errors import TaskError
 
 #: Orientation classes, in label order.
@@ -173,26 +172,3 @@ def sensor_orientation_classes(
     palm = _check_direction(axis, "axis")
     normals = quaternion_to_matrix(q) @ palm
     return orientation_classes(normals, vertical, threshold_deg)
-
-
-def orientation_counts(classes: np.ndarray, boundaries: np.ndarray) -> np.ndarray:
-    """Top and side counts per slice (the counts behind 000 eq. 17, 000 Table 1).
-
-    Parameters
-    ----------
-    classes : ndarray, shape (n,), int
-        As :func:`orientation_classes` returns.
-    boundaries : ndarray, shape (k + 1,), int
-        Slice boundaries of the samples.
-
-    Returns
-    -------
-    ndarray, shape (k, 2), int64
-        Columns in :data:`ORIENTATIONS` order (top, side).
-
-    Raises
-    ------
-    TaskError
-        As :func:`tasks.curvature.feature_counts`.
-    """
-    return feature_counts(classes, len(ORIENTATIONS), boundaries)

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from datasets.rotations import euler_zyx_to_quaternion
+from tasks.curvature import feature_counts
 from tasks.errors import TaskError
 from tasks.orientation import (
     ORIENTATIONS,
     hand_plane_normal,
     orientation_classes,
-    orientation_counts,
     sensor_orientation_classes,
 )
 
@@ -74,10 +74,10 @@ def test_wrist_sensor_orientation_uses_the_rotated_axis() -> None:
     )
 
 
-def test_orientation_counts_reproduce_000_table_1_part_1() -> None:
+def test_orientation_feature_counts_reproduce_000_table_1_part_1() -> None:
     # Part 1 of 000 Table 1: side - top = 5 - 4.
     classes = np.array([SIDE, TOP, SIDE, SIDE, TOP, TOP, SIDE, TOP, SIDE, TOP, TOP])
-    counts = orientation_counts(classes, np.array([0, 9, 11]))
+    counts = feature_counts(classes, len(ORIENTATIONS), np.array([0, 9, 11]))
     np.testing.assert_array_equal(counts[0], [4, 5])
     np.testing.assert_array_equal(counts[1], [2, 0])
 
