@@ -333,21 +333,3 @@ def feature_counts(labels: np.ndarray, n_classes: int, boundaries: np.ndarray) -
         part = labels[start:stop]
         counts[k] = np.bincount(part[part != NO_FEATURE], minlength=n_classes)
     return counts
-
-
-def slice_probabilities(counts: np.ndarray) -> np.ndarray:
-    """Per-slice feature probabilities ``P(c_i) = c_i / C`` (000 eq. 16-17).
-
-    Parameters
-    ----------
-    counts : ndarray, shape (k, n_classes)
-        As :func:`feature_counts` returns.
-
-    Returns
-    -------
-    ndarray, shape (k, n_classes), float64
-        Rows sum to 1; an empty slice is a row of zeros.
-    """
-    counts = np.asarray(counts, dtype=float)
-    total = counts.sum(axis=1, keepdims=True)
-    return np.divide(counts, total, out=np.zeros_like(counts), where=total > 0)

@@ -15,7 +15,6 @@ from tasks.curvature import (
     curvature_3d,
     feature_counts,
     object_curvature,
-    slice_probabilities,
 )
 from tasks.errors import TaskError, TrajectoryTooShort
 from tasks.preprocess import mean_filter, rescale_transform, slice_boundaries
@@ -129,8 +128,6 @@ def test_feature_counts_reproduce_001_table_1_slices_1_and_6() -> None:
     labels = np.array(slice_1 + slice_6)
     counts = feature_counts(labels, 3, np.array([0, 10, 16]))  # point boundaries, clipped
     np.testing.assert_array_equal(counts, [[3, 2, 5], [1, 0, 3]])
-    np.testing.assert_allclose(slice_probabilities(counts), [[0.3, 0.2, 0.5], [0.25, 0, 0.75]])
-    np.testing.assert_array_equal(slice_probabilities(np.zeros((1, 3))), [[0.0, 0.0, 0.0]])
 
 
 def test_feature_counts_reject_bad_labels_and_boundaries() -> None:
