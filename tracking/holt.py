@@ -144,16 +144,6 @@ def one_step_predictions(series: np.ndarray, alpha: float, beta: float) -> np.nd
     return out.reshape(y.shape)
 
 
-def one_step_mse(series: np.ndarray, predictions: np.ndarray) -> float:
-    """Mean squared one-step error over the rows where both are finite (px²)."""
-    y = np.asarray(series, dtype=np.float64).reshape(len(series), -1)
-    p = np.asarray(predictions, dtype=np.float64).reshape(len(series), -1)
-    ok = np.isfinite(y).all(axis=1) & np.isfinite(p).all(axis=1)
-    if not ok.any():
-        raise ValueError("series: expected at least 2 finite observations to score a predictor")
-    return float(np.mean(np.sum((y[ok] - p[ok]) ** 2, axis=1)))
-
-
 @dataclass(frozen=True)
 class HoltFit:
     """The (alpha, beta) of minimum one-step MSE and that MSE (px² per step)."""
