@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from datasets import _motion as mo
+from datasets.phase_thresholds import LIFT_OFF_M, RELEASE_FORCE_N
 from datasets.rotations import matrix_to_quaternion
 from datasets.session import Phase
 
@@ -32,11 +33,6 @@ class ObjectShape:
 #: The objects a trial may use.
 OBJECTS = (ObjectShape("mug", 0.082, 0.095, 0.30), ObjectShape("box", 0.065, 0.110, 0.20))
 
-
-#: Object lift-off threshold (docs/design.md#methods: lift when the object rises > 3 mm), m.
-LIFT_OFF_M = 0.003
-#: Release ends when the force is back within this of the baseline (docs/design.md#methods), N.
-RELEASE_FORCE_N = 0.05
 
 _UP = np.array([0.0, 0.0, 1.0])
 #: Direction from the index tip to the thumb tip (palm frame) in each grasp.

@@ -44,9 +44,7 @@ import numpy as np
 
 from datasets import _motion as mo
 from datasets._trial import (
-    LIFT_OFF_M,
     OBJECTS,
-    RELEASE_FORCE_N,
     ObjectShape,
     SubjectStyle,
     TrialPlan,
@@ -55,6 +53,7 @@ from datasets._trial import (
     plan_trial,
 )
 from datasets.cyberglove import CYBERGLOVE_22
+from datasets.phase_thresholds import LIFT_OFF_M, RELEASE_FORCE_N
 from datasets.rotations import quaternion_to_matrix
 from datasets.session import Event, GloveStream, Session, TactileStream, TrackerStream
 

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from datasets.phase_thresholds import LIFT_OFF_M, RELEASE_FORCE_N
 from datasets.session import Event, Phase, Session, TrackerStream
 from tasks import _signal
 from tasks._checks import check_hand_tracker
@@ -56,10 +57,12 @@ class PhaseConfig:
         and release when there is no force signal.
     lift_threshold_m : float
         Lift-off: the object is more than this above its resting height
-        (docs/design.md#methods: 3 mm).
+        (:data:`datasets.phase_thresholds.LIFT_OFF_M`, 3 mm, which the
+        simulator's ground truth uses too).
     release_force_n : float
         Release ends when the grip force is back within this of its baseline
-        (docs/design.md#methods: 5 g ~ 0.05 N); also the level a force onset is traced back to.
+        (:data:`datasets.phase_thresholds.RELEASE_FORCE_N`, 5 g ~ 0.05 N, as in
+        the simulator); also the level a force onset is traced back to.
     contact_force_n : float
         A contact is declared when the force exceeds the baseline by this
         much (0.2 N: four times the release band, well above Tekscan noise
@@ -84,8 +87,8 @@ class PhaseConfig:
     """
 
     hand_speed_threshold_m_s: float = 0.005
-    lift_threshold_m: float = 0.003
-    release_force_n: float = 0.05
+    lift_threshold_m: float = LIFT_OFF_M
+    release_force_n: float = RELEASE_FORCE_N
     contact_force_n: float = 0.2
     object_speed_threshold_m_s: float = 0.02
     baseline_s: float = 0.2
