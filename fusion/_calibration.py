@@ -11,6 +11,9 @@ from fusion.bayes import logsumexp
 #: Exponents of the models' likelihoods tried by the calibration: roughly
 #: geometric from 0.03 (a model worth 1/30 of its raw evidence, the kernel's
 #: many-dimensional increments on the simulated data) to 1 (taken as it is).
+#: Measured (pipeline.train, default method): the fitted weights are 0.7 and 1.0
+#: on the 330 real FasTrak trajectories (task), 0.05-1.0 on 48 simulated
+#: sessions (6 subjects x 2 trials, seed 7; task and grasp) - inside the grid.
 WEIGHT_GRID = (0.03, 0.05, 0.08, 0.12, 0.18, 0.25, 0.35, 0.5, 0.7, 1.0)
 
 HeldOut = Sequence[tuple[int, dict[str, list[np.ndarray | None]]]]

@@ -31,6 +31,9 @@ from fusion.bayes import logsumexp
 from fusion.errors import FusionError, ModelMismatchError, NotFittedError
 
 #: Bandwidths (in standard deviations per dimension) tried by :meth:`KernelSequenceModel.fit`.
+#: Measured (pipeline.train, default method, target task): leave-one-out chooses 0.25
+#: on the 330 real FasTrak trajectories, 0.4 on 12 simulated sessions (seed 3) and
+#: 0.15, the grid's lower end, on 24 and 48 (seeds 3 and 7); a lower grid is not measured.
 BANDWIDTH_GRID = (0.15, 0.25, 0.4, 0.6, 0.9, 1.3)
 
 

@@ -44,6 +44,13 @@ from fusion.tables import UPDATES, LearningTable
 #: Fusion rules.
 FUSIONS = ("joint", "entropy")
 
+#: Seed of the shuffle that deals trials without subject labels over the folds
+#: of the internal cross-validation. Fixed so that the same sessions always give
+#: the same model (a model file, its weights and its digest are reproducible);
+#: it is no tuned value. With subject labels the folds are whole subjects and
+#: the seed is not used.
+VALIDATION_SEED = 0
+
 #: Families the paper configuration uses (000: curvature + orientation; 003 eq. 5 adds
 #: object curvature and grasp type; 001/002: 2D curvature).
 PAPER_FAMILIES = ("curvature", "curvature_2d", "orientation", "object_curvature", "grasp_type")
@@ -274,7 +281,7 @@ class TaskRecogniser:
         if len(models) == 1:
             return {models[0]: 1.0}, {}
         folds = max(2, min(self.config.validation_folds, len(trials) // 2))
-        order = np.random.default_rng(0).permutation(len(trials))
+        order = np.random.default_rng(VALIDATION_SEED).permutation(len(trials))
         if groups is not None and len(set(groups)) >= 2:
             # whole subjects per fold, subjects dealt round-robin over the folds
             people = sorted(set(groups))
