@@ -73,7 +73,12 @@ class CamshiftConfig:
         almost no skin probability.
     max_jump_px : float
         Lost when the new centre is further than this from the forecast, px
-        (widened by ``recovery_growth`` per lost frame during recovery).
+        (widened by ``recovery_growth`` per lost frame during recovery). 60 px
+        at 640 x 480 and 30 fps: about twice the largest error of the Holt
+        forecast (0.7, 0.3) of the true hand centre in 12 simulated videos
+        (seed 3: 1,570 frames, median 3 px, 99th percentile 19 px, largest
+        32 px; the hand moves at most 40 px a frame). Scaled with the frame
+        (:meth:`scaled`).
     min_size_px : int
         Lost when the CAMShift box is narrower than this: a collapsed window.
     skin_threshold : int
