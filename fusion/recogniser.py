@@ -178,12 +178,29 @@ class TaskRecogniser:
     Attributes
     ----------
     classes_ : tuple of str
+        The target's values seen in training, sorted.
     families_ : tuple of str
+        The feature families present in every training trial, one learning
+        table each.
     n_steps_ : int
+        Steps of the longest training trial (shorter ones are padded).
     tables_ : dict of str to LearningTable
+        One per family (000 eq. 16-18).
     kernel_ : KernelSequenceModel or None
+        The ``trajectory`` model (with ``config.kernel``).
+    neighbours_ : StateNeighbours or None
+        The ``state`` model (with ``config.neighbours``).
     weights_ : dict of str to float
         Entropy weights of the models (000 eq. 22), from internal cross-validation.
+    validation_accuracy_ : dict of str to float
+        Each model's accuracy on the held-out trials of that cross-validation.
+    majority_rate_ : float
+        The share of the most frequent class, the floor a model must beat.
+    used_ : tuple of str
+        The models the product uses (``config.select_models``).
+    evidence_weights_ : dict of str to float
+        The exponent of each used model's likelihood in the product, fitted
+        on the held-out trials (all 1 without ``config.calibrate``).
     """
 
     def __init__(self, target: str, config: RecogniserConfig = RecogniserConfig()) -> None:
