@@ -18,8 +18,10 @@ from datasets.session import Session
 from prehension.evaluation import Evaluation, evaluate
 from prehension.pipeline import classify, train
 
-#: Measured (benchmarks/RESULTS.md): 0.982 whole, 0.900 after 20 % of each file's samples,
-#: wrong answers' mean confidence 0.80 or less at every fraction.
+#: Measured (this module's evaluation, and benchmarks/RESULTS.md "Online recognition",
+#: which gives the same figures through the CLI): 0.991 whole, 0.906 after 20 % of each
+#: file's samples, wrong answers' mean confidence at most 0.786 at every fraction and
+#: 0.802 after 0.5 s.
 MIN_ACCURACY = 0.975
 MIN_EARLY_ACCURACY_AT_20 = 0.88
 MAX_WRONG_CONFIDENCE = 0.85
