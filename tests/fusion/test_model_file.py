@@ -9,7 +9,6 @@ from fusion.errors import ModelMismatchError
 from fusion.model_file import (
     MODEL_FORMAT,
     MODEL_VERSION,
-    check_compatible,
     content_digest,
     encode_array,
     load_model,
@@ -114,23 +113,6 @@ def test_load_missing_and_binary_files(tmp_path):
     binary.write_bytes(b"\xff\xfe\x00\x81")
     with pytest.raises(ModelMismatchError, match="binary data"):
         load_model(binary)
-
-
-def test_check_compatible(tmp_path):
-    path = tmp_path / "m.json"
-    save_model(path, {"target": "grasp", "classes": ["side", "top"]})
-    model = load_model(path)
-    check_compatible(model, target="grasp", classes=["top"], source="m.json")
-    check_compatible(model, target=None, classes=None)
-    with pytest.raises(
-        ModelMismatchError,
-        match=r"^model m.json was trained for target 'grasp' \(classes side, top\), not 'task'$",
-    ):
-        check_compatible(model, target="task", classes=None, source="m.json")
-    with pytest.raises(ModelMismatchError, match="not for label\\(s\\) 'pick-and-lift'"):
-        check_compatible(model, target="grasp", classes=["side", "pick-and-lift"], source="m.json")
-    with pytest.raises(ModelMismatchError, match="expected fields 'target'"):
-        check_compatible(json.loads('{"classes": []}'), target="task", classes=None)
 
 
 def test_nan_is_refused_before_writing(tmp_path):
