@@ -8,10 +8,6 @@ from __future__ import annotations
 
 import numpy as np
 
-#: Polhemus native frame (+x forward, +y right, +z down) to the session frame
-#: (z up): a half turn about x, i.e. (x, y, z) -> (x, -y, -z)  (docs/formats.md#device-logs).
-POLHEMUS_TO_SESSION = np.diag([1.0, -1.0, -1.0])
-
 
 def euler_zyx_to_quaternion(degrees: np.ndarray) -> np.ndarray:
     """Azimuth, elevation, roll (Z-Y'-X'' intrinsic, degrees) to quaternions.
