@@ -19,8 +19,6 @@ from typing import Any
 
 import numpy as np
 
-#: Labels a session may carry; ``task`` and ``grasp`` are the targets.
-LABEL_KEYS = ("task", "grasp", "subject", "object", "trial")
 #: The labels a model can learn to predict.
 TARGETS = ("task", "grasp")
 
