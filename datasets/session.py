@@ -26,24 +26,35 @@ TARGETS = ("task", "grasp")
 STATION_ROLES = ("thumb", "index", "middle", "ring", "pinky", "wrist", "object")
 
 
-def _rate(t: np.ndarray) -> float:
-    """Median sampling rate of a time array, Hz (0 when fewer than two samples)."""
-    if t.size < 2:
-        return 0.0
-    dt = float(np.median(np.diff(t)))
-    return 1.0 / dt if dt > 0 else 0.0
+class _Sampled:
+    """What every stream tells of its time array ``t`` (seconds)."""
 
+    t: np.ndarray
 
-def _duration(t: np.ndarray) -> float:
-    """Duration covered by a time array including the last sample period, s."""
-    if t.size == 0:
-        return 0.0
-    rate = _rate(t)
-    return float(t[-1] - t[0]) + (1.0 / rate if rate > 0 else 0.0)
+    @property
+    def samples(self) -> int:
+        """Number of samples (frames)."""
+        return int(self.t.shape[0])
+
+    @property
+    def rate_hz(self) -> float:
+        """Median sampling rate, Hz (0 when fewer than two samples)."""
+        if self.t.size < 2:
+            return 0.0
+        dt = float(np.median(np.diff(self.t)))
+        return 1.0 / dt if dt > 0 else 0.0
+
+    @property
+    def duration_s(self) -> float:
+        """Duration of the stream including the last sample period, s."""
+        if self.t.size == 0:
+            return 0.0
+        rate = self.rate_hz
+        return float(self.t[-1] - self.t[0]) + (1.0 / rate if rate > 0 else 0.0)
 
 
 @dataclass(frozen=True, eq=False)
-class TrackerStream:
+class TrackerStream(_Sampled):
     """Poses of every tracker station, one row per tracker frame.
 
     Attributes
@@ -73,21 +84,6 @@ class TrackerStream:
             raise ValueError(
                 f"orientations: expected shape ({n}, {s}, 4), got {self.orientations.shape}"
             )
-
-    @property
-    def samples(self) -> int:
-        """Number of tracker frames."""
-        return int(self.t.shape[0])
-
-    @property
-    def rate_hz(self) -> float:
-        """Median frame rate, Hz."""
-        return _rate(self.t)
-
-    @property
-    def duration_s(self) -> float:
-        """Duration of the stream, s."""
-        return _duration(self.t)
 
     def has(self, role: str) -> bool:
         """Whether a station with ``role`` is present."""
@@ -133,7 +129,7 @@ class TrackerStream:
 
 
 @dataclass(frozen=True, eq=False)
-class GloveStream:
+class GloveStream(_Sampled):
     """CyberGlove flexure samples.
 
     Attributes
@@ -149,21 +145,9 @@ class GloveStream:
     sensor_names: tuple[str, ...]
     angles: np.ndarray | None = None
 
-    @property
-    def samples(self) -> int:
-        return int(self.t.shape[0])
-
-    @property
-    def rate_hz(self) -> float:
-        return _rate(self.t)
-
-    @property
-    def duration_s(self) -> float:
-        return _duration(self.t)
-
 
 @dataclass(frozen=True, eq=False)
-class TactileStream:
+class TactileStream(_Sampled):
     """Tekscan pressure frames.
 
     Attributes
@@ -179,21 +163,9 @@ class TactileStream:
     total_force_n: np.ndarray
     sensel_area_m2: float
 
-    @property
-    def samples(self) -> int:
-        return int(self.t.shape[0])
-
-    @property
-    def rate_hz(self) -> float:
-        return _rate(self.t)
-
-    @property
-    def duration_s(self) -> float:
-        return _duration(self.t)
-
 
 @dataclass(frozen=True, eq=False)
-class CameraStream:
+class CameraStream(_Sampled):
     """Hand and object tracks from video, one row per frame (pixels, origin top left).
 
     Attributes
@@ -218,18 +190,6 @@ class CameraStream:
     object_corners: np.ndarray
     object_inliers: np.ndarray
     image_size: tuple[int, int] = (0, 0)
-
-    @property
-    def samples(self) -> int:
-        return int(self.t.shape[0])
-
-    @property
-    def rate_hz(self) -> float:
-        return _rate(self.t)
-
-    @property
-    def duration_s(self) -> float:
-        return _duration(self.t)
 
 
 @dataclass(frozen=True)
