@@ -44,12 +44,21 @@ class GraspConfig:
         The object has started to move when its centre is this many object
         sizes from where it stood at first sight (8 px for a 100 px mug:
         above the 1-2 px of following it with a template).
+    reach_hand_sizes : float, default 1.0
+        The hand *arrives*: its centre (averaged over ``speed_frames``
+        frames, so that a window flickering between two blobs does not count
+        as a move) is at least this many hand sizes from where it was first
+        seen. A hand resting beside a small object before it moves has its
+        window touching the object's box and is slow, yet it has not
+        reached anything (a reach of 640 x 480 webcam scenes spans 2-4 hand
+        sizes).
     """
 
     gap_hand_sizes: float = 0.15
     max_speed_hand_sizes: float = 0.03
     speed_frames: int = 4
     object_moved_sizes: float = 0.08
+    reach_hand_sizes: float = 1.0
 
 
 def outline_size(corners: np.ndarray) -> np.ndarray:
@@ -93,15 +102,34 @@ def _speed(center: np.ndarray, k: int) -> np.ndarray:
     return speed
 
 
+def _reached(center: np.ndarray, hand_size: np.ndarray, k: int, sizes: float) -> np.ndarray:
+    """Whether the hand has come at least ``sizes`` hand sizes from where it was first seen."""
+    n = len(center)
+    reached = np.zeros(n, dtype=bool)
+    seen = np.isfinite(center).all(axis=1)
+    if n < k or not seen.any():
+        return reached
+    # the centre averaged over k frames (NaN where one of them is missing)
+    kernel = np.ones(k) / k
+    mean = np.column_stack([np.convolve(center[:, i], kernel, mode="valid") for i in (0, 1)])
+    valid = np.flatnonzero(np.isfinite(mean).all(axis=1))
+    if valid.size == 0:
+        return reached
+    start = mean[valid[0]]
+    with np.errstate(invalid="ignore"):
+        reached[k - 1 :] = np.hypot(*(mean - start).T) >= sizes * hand_size[k - 1 :]
+    return reached
+
+
 def grasp_frame(
     hand_center: np.ndarray, hand_box: np.ndarray, object_corners: np.ndarray,
     config: GraspConfig = GraspConfig(),
 ) -> int | None:
     """The frame where the hand arrives at the object.
 
-    The first frame where the gap is closed and the hand has slowed; when
-    the object starts to move before any such frame, the first frame of the
-    closed gap that leads into the move.
+    The first frame where the gap is closed and the hand, come from a reach,
+    has slowed; when the object starts to move before any such frame, the
+    first frame of the closed gap that leads into the move.
 
     Parameters
     ----------
@@ -123,6 +151,7 @@ def grasp_frame(
     with np.errstate(invalid="ignore"):
         closed = box_gap(box, corners) <= config.gap_hand_sizes * hand_size
         slow = _speed(center, config.speed_frames) <= config.max_speed_hand_sizes * hand_size
+    closed &= _reached(center, hand_size, config.speed_frames, config.reach_hand_sizes)
     arrived = np.flatnonzero(closed & slow)
     first = int(arrived[0]) if arrived.size else None
     # the object starting to move: its centre leaves where it was first seen

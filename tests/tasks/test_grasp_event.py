@@ -64,6 +64,27 @@ def test_passing_the_object_without_stopping_is_no_grasp() -> None:
     assert grasp_frame(center, box, corners) is None
 
 
+def test_a_hand_resting_beside_the_object_has_not_grasped_it() -> None:
+    # a small object near the start: the resting hand's window touches its box
+    # and is still, but the grasp is where the hand arrives after the reach
+    side = 80.0
+    obj = np.array([320.0, 300.0])
+    rest = obj + (-side / 2 - HAND / 2 + 5, side / 2 + HAND / 2 - 5)  # below left, touching
+    touch = obj - (0, side / 2 + HAND / 2 - 10)  # on top
+    way = obj + (-220, -120)
+    u = np.linspace(0, 1, 30)[:, None]
+    s = u**3 * (10 - 15 * u + 6 * u**2)
+    center = np.vstack([np.repeat(rest[None], 20, axis=0), rest + s * (way - rest),
+                        way + s * (touch - way), np.repeat(touch[None], 10, axis=0)])
+    n = len(center)
+    box = np.column_stack([center - HAND / 2, np.full((n, 2), HAND)])
+    corners = _square(np.tile(obj, (n, 1)), side)
+    contact = 20 + 30 + int(np.argmax(np.hypot(*(center[50:] - touch).T) < 1.0))
+    assert box_gap(box[:1], corners[:1])[0] == 0.0  # touching while it rests
+    found = grasp_frame(center, box, corners)
+    assert found is not None and abs(found - contact) <= 6, (found, contact)
+
+
 def test_lost_frames_and_missing_object_give_no_grasp() -> None:
     center, box, corners, _ = _approach(120.0, "top")
     assert grasp_frame(center, box, np.full_like(corners, np.nan)) is None
