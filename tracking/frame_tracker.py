@@ -280,10 +280,12 @@ class FrameTracker:
         A hand that rests before it moves looks like any resting skin; once it
         moves and is taken (:meth:`HandChooser.choose`), the frames before are
         set to the blob it rested as, followed back from where it started to
-        move for as long as a blob stands there and the track was elsewhere.
+        move for as long as a blob stands where it rested and the track was
+        elsewhere.
         """
         reach = float(self.chooser.limits.mean_size.max())
         ref = blob.moving_center
+        anchored = False
         for j in range(len(self.tracks) - 1, -1, -1):
             near = [b for b in self._blobs[j] if np.hypot(*(b.center - ref)) <= reach]
             if not near:
@@ -298,7 +300,10 @@ class FrameTracker:
                              track.hand_center[1] - center[1]) <= reach:
                 return
             self.tracks[j] = replace(track, hand=window, hand_center=center, lost=False)
-            ref = rest.center
+            if not anchored:
+                # the hand rested in one place: the chain does not wander from
+                # it to other resting things (a box beside the rest position)
+                ref, anchored = rest.center, True
 
     def track(self, index: int, frame: np.ndarray) -> FrameTrack:
         """The tracks of one frame."""

@@ -116,6 +116,8 @@ class Blob:
     moving_center : ndarray, shape (2,)
         Centre of its moving skin (``center`` when none moves): on a hand
         with a bare forearm, nearer the hand, which moves most.
+    label : int
+        Its label in :attr:`HandChooser.labels`.
     """
 
     box: Box
@@ -124,6 +126,7 @@ class Blob:
     moving: float
     fill: float
     moving_center: np.ndarray
+    label: int = 0
 
 
 class HandChooser:
@@ -244,7 +247,8 @@ class HandChooser:
                 moved = (np.array([sum_x[label], sum_y[label]]) / moving[label] + 0.5) * s - 0.5
             blobs.append(Blob(box=(bx * s, by * s, bw * s, bh * s), center=center,
                               area=float(area * s * s), moving=float(moving[label] * s * s),
-                              fill=area / float(bw * bh), moving_center=moved))
+                              fill=area / float(bw * bh), moving_center=moved,
+                              label=label))
         return blobs
 
     def start_window(self, blob: Blob) -> Box:
@@ -350,16 +354,24 @@ class HandChooser:
             window = self._window(tracked)
             assert window is not None
             x, y, w, h = window
-            skin = self.skin_map[y : y + h, x : x + w] >= self.skin_threshold
-            moving = self.moving[y : y + h, x : x + w] & skin
-            still = moving.sum() <= self.config.still_fraction * max(int(skin.sum()), 1)
-            # what moves must be elsewhere: a bare forearm may join a resting
-            # box into one blob, whose moving skin is still far from the box
+            # the tracked blob: the one holding most of the window's skin;
+            # another hand passing through the window does not make it move
+            labels = self.labels[y : y + h, x : x + w]
+            counts = np.bincount(labels.ravel(), minlength=2)
+            counts[0] = 0
+            own = labels == int(np.argmax(counts)) if counts.any() else labels > 0
+            moving = self.moving[y : y + h, x : x + w] & own
+            still = moving.sum() <= self.config.still_fraction * max(int(own.sum()), 1)
+            # what moves must be another blob, or far in this one: a bare
+            # forearm may join a resting box into one blob, whose moving skin
+            # is still far from the box
             cx, cy = x + w / 2.0, y + h / 2.0
             s = self.config.scene_step
             reach = float(self.limits.mean_size.max())
+            tracked_label = int(np.argmax(counts)) if counts.any() else -1
             others = [b for b in others
-                      if np.hypot(b.moving_center[0] - cx * s, b.moving_center[1] - cy * s)
+                      if b.label != tracked_label
+                      or np.hypot(b.moving_center[0] - cx * s, b.moving_center[1] - cy * s)
                       > reach]
         if not (still and others):
             self._switch_count = 0
