@@ -60,6 +60,42 @@ def object_position(session: Session, points: np.ndarray) -> np.ndarray | None:
     return None
 
 
+#: Where a camera track's hand is at the grasp, relative to the object
+#: (:func:`camera_approach_counts`): not grasped yet, over the object, beside it.
+APPROACHES = ("none", "over", "beside")
+
+
+def camera_approach_counts(session: Session, t: np.ndarray, t_end: np.ndarray) -> np.ndarray | None:
+    """The ``approach`` family of a camera track: one count per step, ``none``
+    until the step holding the grasp, then where the hand arrived.
+
+    A top grasp brings the hand over the object - in the image, its centre
+    above the object's centre by more than it is off to either side; a side
+    grasp beside it, at its height. The offset is taken at the grasp frame
+    (:func:`tasks.grasp_event.grasp_frame`), in the image, so it is the same
+    for any object size, for a mirrored view and for either hand; a reach
+    shape (2D curvature) differs with where the arm comes from, this does not.
+
+    Returns
+    -------
+    ndarray, shape (k, 3), int, or None for a session without a camera track
+    """
+    cam = session.camera
+    if session.tracker is not None or cam is None:
+        return None
+    out = np.zeros((len(t_end), len(APPROACHES)), dtype=np.int64)
+    out[:, 0] = 1
+    index = grasp_frame(cam.center, cam.box, cam.object_corners)
+    if index is None or not np.isfinite(cam.object_center[index]).all():
+        return out
+    dx, dy = cam.center[index] - cam.object_center[index]
+    kind = 1 if -dy > abs(dx) else 2
+    after = t_end >= t[index] - 1e-9
+    out[after, 0] = 0
+    out[after, kind] = 1
+    return out
+
+
 def curvature_center(session: Session, points: np.ndarray, events: list) -> np.ndarray:
     """Centre of the cylindrical coordinates of the 3D curvature (000 eq. 2-15):
     the object, else the first contact, else the trajectory's end."""

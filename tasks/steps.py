@@ -247,6 +247,7 @@ def family_sizes(n_grasp_types: int = 0) -> dict[str, int]:
         "orientation": len(ORIENTATIONS),
         "object_curvature": len(CURVATURE_3D),
         "events": 2,
+        "approach": len(_parts.APPROACHES),
         "duration": len(DURATION_EDGES_S) + 1,
     }
     if n_grasp_types:
@@ -412,6 +413,9 @@ def _online_steps(
         events = _parts.camera_events(session, t, kin.smoothed)
         stops = np.searchsorted(t, [e[1] for e in events]).astype(np.int64)
     counts["events"] = _event_counts(events, t_end, len(names))
+    approach = _parts.camera_approach_counts(session, t, t_end)
+    if approach is not None:
+        counts["approach"] = approach
     state = _parts.motion_state(session, t, kin.smoothed, kin.velocity, stops, normal_z,
                                 aperture)
     ends = np.maximum(b[1:] - 1, 0)
@@ -471,6 +475,9 @@ def _offline_steps(
     if grasp is not None:
         counts["grasp_type"] = grasp
     counts["events"] = _event_counts(events, np.asarray(t_end, dtype=float), len(names))
+    approach = _parts.camera_approach_counts(session, t, np.asarray(t_end, dtype=float))
+    if approach is not None:
+        counts["approach"] = approach
     stops = np.searchsorted(t, [e[1] for e in events]).astype(np.int64)
     velocity = np.gradient(points, t, axis=0)
     state = _parts.motion_state(session, t, points, velocity, stops, normal_z, aperture)
