@@ -8,7 +8,7 @@ Renders labelled 640 x 480, 30 fps trials with :mod:`datasets.synthetic_video`
   alone, the two alternated, best of 5 each; the ratio of wall times should
   stay <= 3.0 (the CPU-time ratio, all threads, is shown beside it);
 * accuracy against the videos' truth, per variant (plain, each distractor
-  alone, ``hard`` and ``webcam`` scenes drawn per video by
+  alone, ``hard``, ``webcam`` and ``combined`` scenes drawn per video by
   :func:`datasets.synthetic_video.draw_scene`): precision@20 px of the hand
   centre on the median and on the worst video, the object centre's median
   error, the share of videos whose grasp frame is within +-6 frames, and how
@@ -53,10 +53,12 @@ PLAIN = [(s, task, grasp) for s in range(2) for task in ("pick-and-place", "pick
 SINGLE = [(variant, s, task, grasp) for variant in ("bare-forearm", "second-hand", "skin-box",
                                                   "brown-mug")
           for s, (task, grasp) in ((0, ("pick-and-lift", "top")), (1, ("pick-and-place", "side")))]
-#: Scenes drawn per video: every task x grasp for three subjects, two trials.
-DRAWN = [(variant, s, task, grasp, trial) for variant in ("hard", "webcam") for s in range(3)
-         for task in ("pick-and-place", "pick-and-lift") for grasp in ("top", "side")
-         for trial in (1, 2) if (s + trial) % 2 == 0 or variant == "webcam" and s == 2]
+#: Scenes drawn per video: every task x grasp for three subjects, two trials
+#: (``hard`` and ``combined`` one trial each).
+DRAWN = [(variant, s, task, grasp, trial) for variant in ("hard", "webcam", "combined")
+         for s in range(3) for task in ("pick-and-place", "pick-and-lift")
+         for grasp in ("top", "side") for trial in (1, 2)
+         if (s + trial) % 2 == 0 or variant == "webcam" and s == 2]
 
 
 def best_of(fn: Callable[[], object], repeats: int = REPEATS) -> float:
@@ -210,11 +212,18 @@ def whole_process(folder: Path) -> None:
     decode = [sys.executable, "-c", "import cv2, sys\ncap = cv2.VideoCapture(sys.argv[1])\n"
               "while cap.read()[0]:\n    pass", str(video)]
 
+    # both as an installed program runs: with its modules' bytecode cached
+    # (here outside the tree; PYTHONDONTWRITEBYTECODE would recompile the
+    # project's modules on every run, 0.1 s that no user pays twice)
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env["PYTHONPYCACHEPREFIX"] = str(folder / "pycache")
+
     def run(command: list[str]) -> float:
         start = time.perf_counter()
-        subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
+        subprocess.run(command, check=True, stdout=subprocess.DEVNULL, env=env)
         return time.perf_counter() - start
 
+    run(decode), run(track)  # the bytecode written once
     best = {"track": float("inf"), "decode": float("inf")}
     for _ in range(3):
         best["decode"] = min(best["decode"], run(decode))

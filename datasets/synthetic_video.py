@@ -22,7 +22,8 @@ or far away, the box near the start, any cup size from 80 to 200 px;
 ``webcam`` films the plain scene as webcams do: mirrored (a selfie view), the
 arm entering from the bottom or from the side, the hand moving from frame 0 or
 resting first, auto-exposure and white-balance drift, softness, stronger
-noise and JPEG compression.
+noise and JPEG compression. ``combined`` draws both at once: a ``hard``
+scene filmed under ``webcam`` conditions.
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ from datasets.output import atomic_path, atomic_write
 
 #: Things in the scene that are skin-coloured but not the acting hand.
 DISTRACTORS = ("bare-forearm", "second-hand", "skin-box", "brown-mug")
-VARIANTS = ("plain", *DISTRACTORS, "hard", "webcam")
+VARIANTS = ("plain", *DISTRACTORS, "hard", "webcam", "combined")
 #: Where the resting second hand lies: beside the start, on the way to the cup, far.
 SECOND_HAND_PLACES = ("beside", "between", "far")
 #: Where the acting arm enters the frame.
@@ -171,7 +172,9 @@ class VideoConfig:
 
 
 def draw_scene(config: VideoConfig, rng: np.random.Generator) -> VideoConfig:
-    """One video's scene for the ``hard`` and ``webcam`` variants (others unchanged).
+    """One video's scene for the ``hard``, ``webcam`` and ``combined`` variants
+    (others unchanged); ``combined`` draws the ``webcam`` conditions, then the
+    ``hard`` distractors and cup size.
 
     ``hard``: two to four distractors, the second hand at any of
     :data:`SECOND_HAND_PLACES`, a cup of 80-200 px. ``webcam``: mirrored or
@@ -180,6 +183,12 @@ def draw_scene(config: VideoConfig, rng: np.random.Generator) -> VideoConfig:
     quality 35-70 and a cup of 80-200 px. The ranges are what a 640 x 480
     webcam on a desk shows, not tuned to the tracker.
     """
+    if config.variant == "combined":
+        filmed = draw_scene(replace(config, variant="webcam"), rng)
+        staged = draw_scene(replace(config, variant="hard"), rng)
+        return replace(filmed, variant="combined", distractors=staged.distractors,
+                       object_scale=staged.object_scale,
+                       second_hand_place=staged.second_hand_place)
     if config.variant not in ("hard", "webcam"):
         return config
     # the cup photograph's outline is 279 px (square root of its area): 0.29-0.72

@@ -220,17 +220,17 @@ def _skin_share(frames: list[np.ndarray], truth: VideoTruth) -> float:
     return hits / len(picks)
 
 
-@pytest.mark.parametrize("variant", ["hard", "webcam"])
+@pytest.mark.parametrize("variant", ["hard", "webcam", "combined"])
 def test_drawn_scenes_vary_and_their_truth_stays_on_the_hand(tmp_path, variant):
     drawn = [draw_scene(VideoConfig(variant=variant), np.random.default_rng(k))
              for k in range(12)]
     # 80-200 px cups (square root of the outline area: 279 px x the scale)
     sizes = [279 * c.object_scale for c in drawn]
     assert 80 <= min(sizes) and max(sizes) <= 200 and max(sizes) - min(sizes) > 50
-    if variant == "hard":
+    if variant in ("hard", "combined"):
         assert all(len(c.scene_distractors) >= 2 for c in drawn)
         assert {c.second_hand_place for c in drawn} == {"beside", "between", "far"}
-    else:
+    if variant in ("webcam", "combined"):
         assert {c.mirror for c in drawn} == {True, False}
         assert {c.entry for c in drawn} == {"bottom", "left"}
         assert {c.motion.still_s for c in drawn} >= {0.0, 1.2}
