@@ -77,7 +77,10 @@ class CamshiftConfig:
         at 640 x 480 and 30 fps: about twice the largest error of the Holt
         forecast (0.7, 0.3) of the true hand centre in 12 simulated videos
         (seed 3: 1,570 frames, median 3 px, 99th percentile 19 px, largest
-        32 px; the hand moves at most 40 px a frame). Scaled with the frame
+        32 px; the hand moves at most 40 px a frame). On the truth tracks of
+        36 harder simulated videos (hard, webcam and combined scenes) the
+        largest one-step error of the default Holt forecast is 38 px and the
+        largest step of the hand 48 px a frame. Scaled with the frame
         (:meth:`scaled`).
     min_size_px : int
         Lost when the CAMShift box is narrower than this: a collapsed window.
