@@ -75,7 +75,8 @@ class TrialRanges:
     peak_aperture_at : (float, float), default (0.6, 0.75)
         Fraction of the reach at which the aperture peaks.
     load_s : (float, float), default (0.1, 0.3)
-        Load phase before the subject's tempo, and its bounds after.
+        Load phase before the subject's tempo, and its bounds after (the
+        grip force rises over it; the subject's ``lift_delay_s`` is added).
     carry_distance_bounds_m : (float, float), default (0.18, 0.47)
         Clip of the pick-and-place carry.
     carry_heading_std_rad : float, default 0.15
@@ -99,8 +100,10 @@ class TrialRanges:
         Duration of the fall of the grip force.
     withdraw_delay_s : (float, float), default (0.02, 0.15)
         Release end to the withdrawal.
-    final_rest_s : (float, float), default (0.2, 0.5)
-        The hand at rest after the withdrawal, until the recording ends.
+    final_rest_s : (float, float), default (0.2, 1.0)
+        The hand at rest after the withdrawal, until the recording ends (the
+        recordings do not end on cue, so a given fraction of one falls in
+        different phases).
     posture_std_deg : float, default 3.0
         Glove angles of a grasp about the subject's posture.
     peak_velocity_std : float, default 0.015
@@ -134,7 +137,7 @@ class TrialRanges:
     release_delay_s: tuple[float, float] = (0.02, 0.1)
     release_fall_s: tuple[float, float] = (0.15, 0.35)
     withdraw_delay_s: tuple[float, float] = (0.02, 0.15)
-    final_rest_s: tuple[float, float] = (0.2, 0.5)
+    final_rest_s: tuple[float, float] = (0.2, 1.0)
     posture_std_deg: float = 3.0
     peak_velocity_std: float = 0.015
     peak_velocity_bounds: tuple[float, float] = (0.3, 0.5)
@@ -196,6 +199,9 @@ class SubjectStyle:
     top_tilt_rad : float, tilt of the palm normal from vertical in a top grasp
     side_roll_rad : float, tilt of the palm normal from vertical in a side grasp
     lift_height_m : float, pick-and-lift height (0.12-0.30 m)
+    lift_delay_s : float, pause between the grip and the lift-off (0-1 s, times
+        the trial jitter): some subjects lift as soon as they hold the object,
+        others settle the grip first, so the lift falls at different moments
     place_clearance_m : float, pick-and-place rise before the carry (0.02-0.09 m)
     transport_distance_m : float, pick-and-place carry (0.2-0.45 m)
     transport_bearing_rad : float, direction of the carry relative to the reach
@@ -220,6 +226,7 @@ class SubjectStyle:
     top_tilt_rad: float
     side_roll_rad: float
     lift_height_m: float
+    lift_delay_s: float
     place_clearance_m: float
     transport_distance_m: float
     transport_bearing_rad: float
@@ -304,7 +311,8 @@ def plan_trial(task: str, grasp: str, style: SubjectStyle, rng: np.random.Genera
     onset = u(*ranges.onset_s)
     reach_s = style.reach_duration_s * jit() * (1.05 if place else 1.0)
     t_contact = onset + reach_s
-    load_s = float(np.clip(u(*ranges.load_s) * style.tempo, *ranges.load_s))
+    grip_rise_s = float(np.clip(u(*ranges.load_s) * style.tempo, *ranges.load_s))
+    load_s = grip_rise_s + style.lift_delay_s * jit()
     t_lift = t_contact + load_s
     if place:
         lift_s = 0.35 * style.tempo * jit()
@@ -396,7 +404,7 @@ def plan_trial(task: str, grasp: str, style: SubjectStyle, rng: np.random.Genera
         withdraw_height=0.5 * style.path_height_m * jit(),
         key_times=np.array([row[0] for row in rows]),
         key_values=np.array([[row[1], row[2], *row[3]] for row in rows]),
-        force_times=np.array([t_contact, t_contact + 1.1 * load_s, t_drop, t_drop + fall_s]),
+        force_times=np.array([t_contact, t_contact + 1.1 * grip_rise_s, t_drop, t_drop + fall_s]),
         force_values=np.array([[0.0], [grip], [grip], [0.0]]),
         phases=phases, end=end,
     )

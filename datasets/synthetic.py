@@ -6,8 +6,10 @@ task, sampled as the real devices would be - a Polhemus Liberty with five
 fingertip markers and one object marker (240 Hz), a 22-sensor CyberGlove
 (100 Hz) and a Tekscan grip pad (100 Hz). Subjects differ in speed, path
 height, when along the reach the hand rises (001 §V.C), rest position, hand
-size, lift height, transport distance, grip force and glove calibration, so
-the classes overlap across subjects.
+size, how long they hold before lifting, lift height, transport distance,
+grip force and glove calibration, so the classes overlap across subjects; the
+recordings run on for a varying time after the hand is back at rest, so a cut
+at a given fraction of the duration falls in different phases.
 
 Session frame: metres, z up, the table is z = 0; the object marker sits at
 the centre of the object's base, near (0, 0, 0) with per-trial jitter. Time 0
@@ -103,6 +105,7 @@ def draw_subject(rng: np.random.Generator, index: int) -> SubjectStyle:
         noise_level=u(0.7, 1.4),
         glove_offset_counts=tuple(rng.normal(0.0, 10.0, 22).round(1)),
         posture_bias_deg=tuple(rng.normal(0.0, 6.0, 22).round(1)),
+        lift_delay_s=u(0.0, 1.0),  # drawn last: the other traits of a seed stay as they were
     )
 
 

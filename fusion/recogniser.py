@@ -77,6 +77,9 @@ class Steps(Protocol):
     @property
     def is_complete(self) -> np.ndarray: ...
 
+    @property
+    def open_ended(self) -> bool: ...
+
 
 @dataclass(frozen=True)
 class RecogniserConfig:
@@ -211,12 +214,20 @@ class TaskRecogniser:
     def fit(
         self, trials: Sequence[Steps], labels: Sequence[str],
         groups: Sequence[str] | None = None,
+        prefixes: Sequence[Sequence[Steps]] | None = None,
     ) -> TaskRecogniser:
         """Learn the tables, the kernel model and the fusion weights.
 
         ``groups`` (the subject of each trial, optional) makes the internal
         validation leave whole subjects out, so that weights, model selection
         and the kernel width are judged on people the model has not seen.
+
+        ``prefixes`` (optional, per trial: that trial seen up to earlier
+        moments) teaches the model partial trials: the state model also learns
+        the states of their steps in progress, and the evidence weights are
+        fitted on the held-out subjects' prefixes as well as their whole trials,
+        so that a posterior is calibrated at every moment and not only at the
+        phase ends.
 
         Raises
         ------
@@ -236,8 +247,13 @@ class TaskRecogniser:
                 f"{sorted(set(names))}"
             )
         subjects = [str(g) for g in groups] if groups is not None else None
-        self._fit_models(trials, names, subjects)
-        self.weights_, self.validation_accuracy_ = self._validation(trials, names, subjects)
+        cuts = [list(p) for p in prefixes] if prefixes is not None else None
+        if cuts is not None and len(cuts) != len(trials):
+            raise FusionError(f"prefixes: expected one list per trial ({len(trials)}), "
+                              f"got {len(cuts)}")
+        self._fit_models(trials, names, subjects, cuts)
+        self.weights_, self.validation_accuracy_ = self._validation(trials, names, subjects,
+                                                                    cuts)
         self.used_ = self._select()
         self.evidence_weights_ = self._evidence_weights()
         return self
@@ -258,7 +274,8 @@ class TaskRecogniser:
         return kept or (max(models, key=lambda m: acc.get(m, 0.0)),)
 
     def _fit_models(
-        self, trials: Sequence[Steps], names: list[str], groups: list[str] | None = None
+        self, trials: Sequence[Steps], names: list[str], groups: list[str] | None = None,
+        prefixes: list[list[Steps]] | None = None,
     ) -> None:
         cfg = self.config
         shared = set.intersection(*(set(t.counts) for t in trials))
@@ -279,18 +296,26 @@ class TaskRecogniser:
                 _pad([t.sequence for t in trials], self.n_steps_, hold_last=True), names, groups)
             if cfg.kernel else None
         )
+        states = [t.descriptors for t in trials]
+        state_labels = [y for t, y in zip(trials, names, strict=True) for _ in range(len(t.names))]
+        for cuts, y in zip(prefixes or [], names, strict=False):
+            # the states of the steps in progress: the motion at any moment
+            for cut in cuts:
+                partial = ~np.asarray(cut.is_complete)
+                states.append(cut.descriptors[partial])
+                state_labels.extend([y] * int(partial.sum()))
         self.neighbours_ = (
-            StateNeighbours().fit(
-                np.concatenate([t.descriptors for t in trials]),
-                [y for t, y in zip(trials, names, strict=True) for _ in range(len(t.names))])
+            StateNeighbours().fit(np.concatenate(states), state_labels)
             if cfg.neighbours else None
         )
 
     def _validation(
-        self, trials: Sequence[Steps], names: list[str], groups: list[str] | None = None
+        self, trials: Sequence[Steps], names: list[str], groups: list[str] | None = None,
+        prefixes: list[list[Steps]] | None = None,
     ) -> tuple[dict[str, float], dict[str, float]]:
         """Entropy weights from the final posteriors of held-out trials (000 eq. 21-22),
-        and each model's held-out accuracy."""
+        and each model's held-out accuracy; the held-out evidence of the trials
+        and their prefixes for the evidence weights."""
         models = self.model_names()
         counts = [names.count(c) for c in self.classes_]
         self.majority_rate_ = max(counts) / len(names)
@@ -319,11 +344,14 @@ class TaskRecogniser:
                 continue
             inner = TaskRecogniser(self.target, self.config)
             inner._fit_models([trials[i] for i in train], [names[i] for i in train],
-                              [groups[i] for i in train] if groups is not None else None)
+                              [groups[i] for i in train] if groups is not None else None,
+                              [prefixes[i] for i in train] if prefixes is not None else None)
             for i in test:
                 per_model = inner._run_models(trials[i])
                 truth.append(self.classes_.index(names[i]))
                 self._heldout.append((truth[-1], inner._log_likelihoods(trials[i])))
+                for cut in prefixes[i] if prefixes is not None else ():
+                    self._heldout.append((truth[-1], inner._log_likelihoods(cut)))
                 for m in models:
                     finals[m].append(per_model[m][-1] if len(per_model[m]) else
                                      np.full(len(self.classes_), 1.0 / len(self.classes_)))
@@ -354,8 +382,11 @@ class TaskRecogniser:
             out[f] = [table.log_likelihood(min(i, self.n_steps_ - 1), counts[i]) for i in range(k)]
         if self.kernel_ is not None:
             density = self.kernel_.log_densities(trial.sequence)
+            # a phase in progress is not a step of the learned sequences: no evidence
+            known = np.asarray(trial.is_complete) | (not trial.open_ended)
             out["trajectory"] = [
-                (density[i] - density[i - 1] if i else density[0]) if i < self.n_steps_ else None
+                (density[i] - density[i - 1] if i else density[0])
+                if i < self.n_steps_ and known[i] else None
                 for i in range(k)
             ]
         if self.neighbours_ is not None:

@@ -29,7 +29,13 @@ from tasks.errors import TaskError
 from tasks.generalize import GeneralizeConfig, GeneralTrajectory, generalize_sessions
 from tasks.grasp_types import GraspTypeModel
 from tasks.phases import check_hand_tracker
-from tasks.steps import StepConfig, StepFeatures, extract_steps, hand_trajectory
+from tasks.steps import (
+    StepConfig,
+    StepFeatures,
+    extract_prefixes,
+    extract_steps,
+    hand_trajectory,
+)
 
 #: Glove frames (at most, evenly spaced) the grasp types are learned from.
 GRASP_TYPE_SAMPLE_FRAMES = 20_000
@@ -315,11 +321,13 @@ def train(
         grasp_model = GraspTypeModel().fit(frames[::step])
     features = [extract_steps(s, config, grasp_model=grasp_model)
                 for s in show(sessions, "features", len(sessions))]
+    # sessions whose steps in progress are phases also learn from their prefixes
+    prefixes = [extract_prefixes(s, config, grasp_model=grasp_model) for s in sessions]
     labels = [s.labels[target] for s in sessions]
     subjects = [s.labels.get("subject") for s in sessions]
     groups = [str(v) for v in subjects] if all(v is not None for v in subjects) else None
     learner = TaskRecogniser(target, recogniser or recogniser_config(method)).fit(
-        features, labels, groups)
+        features, labels, groups, prefixes if any(prefixes) else None)
     return Model(learner, config, grasp_model, len(sessions))
 
 

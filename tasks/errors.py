@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from datasets.errors import NotFittedError, PrehensionError
 
-__all__ = ["MissingStream", "NotFittedError", "TaskError", "TrajectoryTooShort"]
+__all__ = ["MissingStream", "NoContact", "NotFittedError", "TaskError", "TrajectoryTooShort"]
 
 
 class TaskError(PrehensionError):
@@ -67,3 +67,9 @@ class MissingStream(TaskError):
         else:
             message = f"{session}: no {stream}, needed for {why}; found {found}"
         super().__init__(message)
+
+
+class NoContact(TaskError):
+    """A multimodal session shows no contact yet: the grip force never rises and
+    the object never moves (a whole recording without a grasp, or one cut
+    during the reach)."""

@@ -18,6 +18,11 @@ Events: ``grasp`` at contact and ``release`` at the end of the release phase,
 with the grip point (mean of the thumb and index tips, or the hand station)
 then. A session without force or an object sensor goes to the wrist-only
 rules of :mod:`tasks.kinematic_phases`.
+
+Seen online (a session cut while it is going on), the last phase returned is
+the one in progress: a boundary is placed only where the rule's evidence has
+been seen (the force back at baseline, the rise over), never at the end of
+the data for want of it, so every phase but the last has ended for good.
 """
 
 from __future__ import annotations
@@ -30,12 +35,13 @@ from datasets.phase_thresholds import LIFT_OFF_M, RELEASE_FORCE_N
 from datasets.session import Event, Phase, Session, TrackerStream
 from tasks import _signal
 from tasks._checks import check_hand_tracker
-from tasks.errors import MissingStream, TaskError
+from tasks.errors import MissingStream, NoContact, TaskError
 from tasks.grasp_event import camera_phases
 from tasks.kinematic_phases import KinematicConfig, Segmentation, segment_kinematic
 
 __all__ = [
     "MissingStream",
+    "NoContact",
     "PhaseConfig",
     "Segmentation",
     "check_hand_tracker",
@@ -168,7 +174,7 @@ def _segment_multimodal(
 
     contact = _contact_index(excess, hand_speed, body, at_rest, config)
     if contact is None:
-        raise TaskError(f"{session.name}: no contact found (force or object never changes)")
+        raise NoContact(f"{session.name}: no contact found (force or object never changes)")
     height = body @ _UP
     # Resting height just before contact: slow tracker drift since the start
     # must not eat into the 3 mm lift threshold.
@@ -180,6 +186,9 @@ def _segment_multimodal(
     if lift_off is None:
         # Touched but never lifted: load until release, no lift or transport.
         release_end = _release_end(excess, hand_speed, contact, config)
+        if release_end is None:
+            # the grip goes on: the load is in progress
+            return _build(t, grip, [("reach", 0), ("load", contact)], contact, None)
         boundaries = [("reach", 0), ("load", contact), ("release", release_end)]
         return _build(t, grip, boundaries, contact, release_end)
 
@@ -193,7 +202,11 @@ def _segment_multimodal(
     # when the object stops rising (the lift height is reached).
     sideways = horizontal > np.maximum(config.object_speed_threshold_m_s, np.abs(vertical))
     end_of_rise = sideways | (vertical < config.object_speed_threshold_m_s)
-    lift_end = _signal.first_true(end_of_rise, lift_off + 1) or lift_off + 1
+    lift_end = _signal.first_true(end_of_rise, lift_off + 1)
+    if lift_end is None:
+        # still rising where the data end: the lift is in progress
+        return _build(t, grip, [("reach", 0), ("load", contact), ("lift", lift_off)], contact,
+                      None)
 
     down = _signal.first_true(~raised, lift_end)
     touch = len(t) - 1 if down is None else down
@@ -256,14 +269,12 @@ def _contact_index(
 
 def _release_end(
     excess: np.ndarray | None, hand_speed: np.ndarray, touch: int, config: PhaseConfig
-) -> int:
-    """Where the force is back within ``release_force_n`` of baseline (else the hand leaves)."""
-    last = len(hand_speed) - 1
+) -> int | None:
+    """Where the force is back within ``release_force_n`` of baseline (else the hand
+    leaves); None when that has not happened by the end of the data."""
     if excess is not None:
-        quiet = _signal.first_true(np.abs(excess) <= config.release_force_n, touch)
-        return last if quiet is None else quiet
-    leaves = _signal.first_true(hand_speed > config.hand_speed_threshold_m_s, touch)
-    return last if leaves is None else leaves
+        return _signal.first_true(np.abs(excess) <= config.release_force_n, touch)
+    return _signal.first_true(hand_speed > config.hand_speed_threshold_m_s, touch)
 
 
 def _build(
@@ -271,10 +282,21 @@ def _build(
     grip: np.ndarray,
     boundaries: list[tuple[str, int]],
     contact: int,
-    release_end: int,
+    release_end: int | None,
 ) -> Segmentation:
-    """Contiguous phases from ``(name, start index)`` pairs, then ``withdraw``."""
+    """Contiguous phases from ``(name, start index)`` pairs, then ``withdraw`` from
+    the release end; without a release end the last pair's phase runs on to the
+    end of the data (it is in progress) and there is no release event."""
     last = len(t) - 1
+    if release_end is None:
+        starts = list(np.maximum.accumulate([start for _, start in boundaries] + [last]))
+        open_phases = tuple(
+            Phase(name, float(t[a]), float(t[b]))
+            for (name, _), a, b in zip(boundaries, starts[:-1], starts[1:], strict=True)
+            if b > a
+        )
+        return Segmentation(open_phases, (Event("grasp", float(t[contact]),
+                                                _point(grip[contact])),), "multimodal")
     release_end = min(max(release_end, boundaries[-1][1]), last)
     starts = [start for _, start in boundaries] + [release_end, last]
     # Noise can invert two boundaries; phases stay ordered (a zero-length one is dropped).

@@ -35,8 +35,14 @@ Step layouts (:class:`StepConfig` ``steps``):
 ``"phases"``
     The action phases of :func:`tasks.phases.segment_phases` in the canonical
     order :data:`CANONICAL_PHASES`; a phase that does not occur is an empty
-    step whose evidence arrives when a later phase begins. The phase
-    boundaries are found on the whole recording (offline).
+    step whose evidence arrives when a later phase has ended. Online: the
+    phase found last is the one in progress, a *partial* step that is
+    ``open_ended`` (its length is not known, so its counts are left empty and
+    only the state of the motion at the last sample speaks for it); a phase
+    that began less than ``confirm_s`` before the last sample is not yet
+    trusted (the smoothing's edge), and before any contact the reach alone is
+    in progress. The features inside a complete phase (curvature, counts) are
+    read with the offline filters of that phase's samples.
 ``"slices"``
     ``n_steps`` slices of equal arc length of the whole trajectory (000 §IV.A,
     the paper default 8): the papers' assumption that the trajectory's extent
@@ -54,7 +60,7 @@ from typing import Any
 import numpy as np
 
 from datasets.fields import Fields
-from datasets.session import Session
+from datasets.session import Phase, Session
 from tasks import _step_parts as _parts
 from tasks._checks import check_hand_tracker
 from tasks._step_parts import (
@@ -70,7 +76,7 @@ from tasks.curvature import (
     curvature_3d,
     object_curvature,
 )
-from tasks.errors import TaskError, TrajectoryTooShort
+from tasks.errors import NoContact, TaskError, TrajectoryTooShort
 from tasks.fingers import grip_aperture
 from tasks.grasp_types import GraspTypeModel
 from tasks.kinematic_phases import OnlineStopConfig, online_stops
@@ -85,8 +91,8 @@ from tasks.preprocess import RESCALE_MODES, mean_filter, rescale_transform
 
 __all__ = [
     "CANONICAL_PHASES", "DESCRIPTOR_NAMES", "DURATION_EDGES_S", "MIN_SAMPLES", "N_DESCRIPTORS",
-    "SEQUENCE_COLUMNS", "STEP_LAYOUTS", "StepConfig", "StepFeatures", "extract_steps",
-    "family_sizes", "hand_trajectory", "resolve_layout",
+    "PREFIX_EVERY_S", "SEQUENCE_COLUMNS", "STEP_LAYOUTS", "StepConfig", "StepFeatures",
+    "extract_prefixes", "extract_steps", "family_sizes", "hand_trajectory", "resolve_layout",
 ]
 
 #: Step layouts, see the module docstring.
@@ -134,6 +140,12 @@ class StepConfig:
         Axis of a lone wrist sensor that stands for the palm normal.
     stops : OnlineStopConfig
         The causal stop detector of the ``period`` layout.
+    confirm_s : float, default 0.1
+        ``phases`` layout: a phase boundary found less than this before the
+        last sample seen is not yet trusted, and the phase before it is still
+        the one in progress (the centred 0.05 s smoothing of the phase rules
+        is cut short at the data's edge; within the 0.15 s detection lag the
+        online contract allows).
     """
 
     steps: str = "auto"
@@ -145,6 +157,7 @@ class StepConfig:
     curvature_tolerance: float = 0.3
     wrist_palm_axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
     stops: OnlineStopConfig = OnlineStopConfig()
+    confirm_s: float = 0.1
 
     @classmethod
     def from_dict(cls, data: Any, source: str = "model", where: str = "step_config"
@@ -200,6 +213,11 @@ class StepFeatures:
         The events found (name, t, position).
     complete : ndarray, shape (k,), bool
         False for the step still in progress (only the last step can be partial).
+    open_ended : bool
+        The partial step is a phase in progress, of unknown length: its counts
+        are empty and the recogniser reads only the state of the motion for it
+        (``phases`` layout). A partial period has a known length and is read
+        like the others.
     """
 
     layout: str
@@ -209,6 +227,7 @@ class StepFeatures:
     descriptors: np.ndarray
     events: tuple[tuple[str, float, np.ndarray], ...] = field(default=())
     complete: np.ndarray | None = None
+    open_ended: bool = False
 
     @property
     def n_steps(self) -> int:
@@ -236,6 +255,7 @@ class StepFeatures:
             self.descriptors[:n],
             tuple(e for e in self.events if n > 0 and e[1] <= self.t_end[n - 1]),
             self.is_complete[:n],
+            self.open_ended and n == self.n_steps,
         )
 
 
@@ -337,6 +357,39 @@ def extract_steps(
     return _offline_steps(session, config, grasp_model, t, raw, layout)
 
 
+#: Training prefixes of the ``phases`` layout: a session seen up to every
+#: 0.25 s from its first sample (absolute times, so the fraction of the trial is
+#: never given; 12-20 prefixes of a simulated 3-5 s trial).
+PREFIX_EVERY_S = 0.25
+
+
+def extract_prefixes(
+    session: Session,
+    config: StepConfig = StepConfig(),
+    *,
+    grasp_model: GraspTypeModel | None = None,
+    every_s: float = PREFIX_EVERY_S,
+) -> list[StepFeatures]:
+    """The steps of ``session`` as seen ``every_s``, ``2 every_s``, ... seconds after
+    its first sample (before its end), for training on partial trials.
+
+    Only the ``phases`` layout has steps in progress whose evidence must be
+    learned from partial trials (a period in progress is read like a complete
+    one); the other layouts give an empty list, as do prefixes too short to cut
+    into steps.
+    """
+    if resolve_layout(session, config) != "phases":
+        return []
+    t = hand_trajectory(session)[0]
+    out = []
+    for cut in np.arange(t[0] + every_s, t[-1], every_s):
+        try:
+            out.append(extract_steps(session.until(float(cut)), config, grasp_model=grasp_model))
+        except TrajectoryTooShort:
+            continue
+    return out
+
+
 def _per_sample_families(
     session: Session, config: StepConfig, t: np.ndarray
 ) -> tuple[dict[str, tuple[np.ndarray, int]], np.ndarray, np.ndarray]:
@@ -427,7 +480,8 @@ def _offline_steps(
     session: Session, config: StepConfig, grasp_model: GraspTypeModel | None,
     t: np.ndarray, raw: np.ndarray, layout: str,
 ) -> StepFeatures:
-    """The ``slices`` and ``phases`` layouts: boundaries found on the whole recording."""
+    """The ``slices`` layout (boundaries from the whole recording's extent) and the
+    ``phases`` layout (the phases found so far, the last one in progress)."""
     if len(t) < 2 * config.filter_half_width + 3:
         raise TrajectoryTooShort(
             f"{session.name}: hand trajectory", 2 * config.filter_half_width + 3, len(t),
@@ -440,9 +494,11 @@ def _offline_steps(
     if session.tracker is not None:
         try:
             seg = segment_phases(session)
+        except NoContact:
+            # seen before the first contact: the reach is in progress
+            phases = [Phase("reach", float(t[0]), float(t[-1]))]
         except TaskError:
-            # Seen before the first contact there are no phases yet; only the
-            # phase layout needs them, slices just have no events.
+            # only the phase layout needs the phases; slices just have no events
             if layout == "phases":
                 raise
         else:
@@ -451,8 +507,16 @@ def _offline_steps(
                       if e.position is not None]
     elif session.camera is not None:
         events = _parts.camera_events(session, t, points)
-    names, b, t_end = _parts.boundaries(layout, t, points, phases, config.n_steps)
     paired = layout == "phases"
+    if paired:
+        phases, events = _confirmed(phases, events, float(t[-1]), config.confirm_s)
+        names, b, t_end = _parts.boundaries(layout, t, points, phases[:-1], config.n_steps)
+        # the phase in progress: from its start to the last sample
+        names.append(phases[-1].name)
+        b = np.append(b, [np.searchsorted(t, phases[-1].start, side="left"), len(t)])
+        t_end = np.append(t_end, t[-1])
+    else:
+        names, b, t_end = _parts.boundaries(layout, t, points, phases, config.n_steps)
     if not names:
         raise TrajectoryTooShort(f"{session.name}: trial", 1, 0, "complete steps")
     ranges = _parts.step_ranges(b, paired)
@@ -491,5 +555,21 @@ def _offline_steps(
         counts["duration"] = np.eye(len(DURATION_EDGES_S) + 1, dtype=np.int64)[
             np.minimum(bins, len(DURATION_EDGES_S))
         ]
+        for family in counts.values():
+            family[-1] = 0  # the phase in progress: its length and counts are not known yet
+        complete = np.arange(len(names)) < len(names) - 1
+        return StepFeatures(layout, tuple(names), np.asarray(t_end, dtype=float), counts,
+                            descriptors, tuple(events), complete, open_ended=True)
     return StepFeatures(layout, tuple(names), np.asarray(t_end, dtype=float), counts,
                         descriptors, tuple(events))
+
+
+def _confirmed(
+    phases: list, events: list, t_last: float, confirm_s: float
+) -> tuple[list, list]:
+    """The phases whose start is trusted (more than ``confirm_s`` before the last
+    sample; the first always is), the last one running on to ``t_last``, and the
+    events found by then."""
+    keep = [p for i, p in enumerate(phases) if i == 0 or p.start <= t_last - confirm_s]
+    keep[-1] = Phase(keep[-1].name, keep[-1].start, t_last)
+    return keep, [e for e in events if e[1] <= t_last - confirm_s]

@@ -61,7 +61,11 @@ def test_phases_layout_finds_grasp_and_release_near_the_truth(sessions: list[Ses
             assert abs(found[name] - truth[name]) < EVENT_TOLERANCE_S, (session.name, name)
         # every event is counted once, in the step it falls in
         assert steps.counts["events"][:, 1].sum() == len(steps.events)
-        assert np.all(steps.counts["events"].sum(axis=1) >= 1)
+        done = steps.is_complete
+        assert np.all(steps.counts["events"][done].sum(axis=1) >= 1)
+        # the phase in progress (withdraw) has no counts yet, only its state
+        assert steps.open_ended and not done[-1] and done[:-1].all()
+        assert all(counts[-1].sum() == 0 for counts in steps.counts.values())
 
 
 def test_pick_and_place_has_an_empty_hold_and_pick_and_lift_a_real_one(
@@ -150,6 +154,38 @@ def test_period_steps_are_causal_on_simulated_sessions(sessions: list[Session]) 
     for session in sessions:
         t = session.tracker.t  # type: ignore[union-attr]
         _assert_causal(session, rng.uniform(t[2], t[-1], size=6), StepConfig(steps="period"))
+
+
+def test_phases_seen_before_contact_are_the_reach_in_progress(sessions: list[Session]) -> None:
+    for session in sessions:
+        contact = session.truth_phases[0].end
+        steps = extract_steps(session.until(0.5 * contact), StepConfig(steps="phases"))
+        assert steps.names == ("reach",) and not steps.is_complete[0] and steps.open_ended
+        assert all(counts.sum() == 0 for counts in steps.counts.values())
+        assert steps.events == ()
+
+
+def test_complete_phases_of_a_cut_session_are_the_whole_sessions(
+    sessions: list[Session],
+) -> None:
+    """Online phases: every phase complete in a cut session is the whole session's
+    phase of that name, ending where it ends there (within the 0.15 s lag the
+    online contract allows); nothing is declared over for want of data."""
+    rng = np.random.default_rng(9)
+    config = StepConfig(steps="phases")
+    for session in sessions:
+        whole = extract_steps(session, config)
+        t = session.tracker.t  # type: ignore[union-attr]
+        for c in rng.uniform(t[20], t[-1], size=8):
+            part = extract_steps(session.until(float(c)), config)
+            k = int(part.is_complete.sum())
+            assert k == part.n_steps - 1 and not part.is_complete[-1]
+            assert part.names[:k] == whole.names[:k], (session.name, c)
+            np.testing.assert_allclose(part.t_end[:k], whole.t_end[:k], atol=0.15,
+                                       err_msg=f"{session.name} cut at {c:.2f} s")
+            for family in ("duration", "events"):
+                np.testing.assert_array_equal(part.counts[family][:k],
+                                              whole.counts[family][:k], err_msg=family)
 
 
 def test_prefix_method_keeps_the_events_seen_so_far(sessions: list[Session]) -> None:
