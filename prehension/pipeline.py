@@ -319,10 +319,11 @@ def train(
         # k-means on an evenly spaced sample: its cost stays bounded for large datasets
         step = max(1, len(frames) // GRASP_TYPE_SAMPLE_FRAMES)
         grasp_model = GraspTypeModel().fit(frames[::step])
-    features = [extract_steps(s, config, grasp_model=grasp_model)
-                for s in show(sessions, "features", len(sessions))]
-    # sessions whose steps in progress are phases also learn from their prefixes
-    prefixes = [extract_prefixes(s, config, grasp_model=grasp_model) for s in sessions]
+    features, prefixes = [], []
+    for s in show(sessions, "features", len(sessions)):
+        features.append(extract_steps(s, config, grasp_model=grasp_model))
+        # sessions whose steps in progress are phases also learn from their prefixes
+        prefixes.append(extract_prefixes(s, config, grasp_model=grasp_model))
     labels = [s.labels[target] for s in sessions]
     subjects = [s.labels.get("subject") for s in sessions]
     groups = [str(v) for v in subjects] if all(v is not None for v in subjects) else None
