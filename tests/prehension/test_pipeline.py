@@ -208,18 +208,37 @@ class Outcome:
 
 
 @pytest.fixture(scope="module")
-def unseen() -> dict[str, Outcome]:
-    """Train on 5 simulated subjects, classify 3 others (2 trials of each pair)."""
+def split() -> tuple[dict[str, Model], list[Session]]:
+    """Models trained on 5 simulated subjects, and 3 others' sessions (2 trials of each pair)."""
     sessions = list(simulate_dataset(8, 2, 13))
     held_out = {"s06", "s07", "s08"}
     train = [s for s in sessions if s.labels["subject"] not in held_out]
     test = [s for s in sessions if s.labels["subject"] in held_out]
-    out = {}
-    for target in ("task", "grasp"):
-        model = prehension.train(train, target=target)
-        out[target] = Outcome([s.labels[target] for s in test],
-                              [prehension.classify(model, s) for s in test])
-    return out
+    return {t: prehension.train(train, target=t) for t in ("task", "grasp")}, test
+
+
+@pytest.fixture(scope="module")
+def unseen(split: tuple[dict[str, Model], list[Session]]) -> dict[str, Outcome]:
+    models, test = split
+    return {target: Outcome([s.labels[target] for s in test],
+                            [prehension.classify(model, s) for s in test])
+            for target, model in models.items()}
+
+
+def test_sessions_cut_during_the_reach_classify_with_the_task_undecided(
+    split: tuple[dict[str, Model], list[Session]],
+) -> None:
+    """Before contact the reach is the step in progress; the task cannot show yet."""
+    models, test = split
+    confidence = []
+    for session in test:
+        contact = session.truth_phases[0].end
+        for target, model in models.items():
+            result = prehension.classify(model, session, until=0.6 * contact).recognition
+            assert [(s.phase, s.complete) for s in result.steps] == [("reach", False)]
+            if target == "task":
+                confidence.append(result.confidence)
+    assert np.mean(confidence) < THRESHOLD, confidence
 
 
 @pytest.mark.parametrize("target", ["task", "grasp"])
