@@ -188,6 +188,7 @@ class StepConfig:
             stops=OnlineStopConfig(smoothing_s=stops.number("smoothing_s", 0),
                                    stop_speed_m_s=stop_speed,
                                    go_speed_m_s=stops.number("go_speed_m_s", stop_speed)),
+            confirm_s=fields.number("confirm_s", 0),
         )
 
 
