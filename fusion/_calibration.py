@@ -55,27 +55,37 @@ def fit_evidence_weights(
     -------
     dict of str to float
     """
-    trials = []
-    for truth, lls in heldout:
+    # every step of every held-out trial is one row; a model a trial lacks adds nothing
+    rows: dict[str, list[np.ndarray]] = {m: [] for m in models}
+    truth_rows, trial_rows = [], []
+    for index, (truth, lls) in enumerate(heldout):
         k = len(next(iter(lls.values())))
-        cum = {m: np.cumsum(np.stack([ll if (ll := lls[m][i]) is not None
-                                      else np.zeros(n_classes) for i in range(k)]), axis=0)
-               for m in models if m in lls}
-        trials.append((truth, cum))
+        for m in models:
+            rows[m].append(np.cumsum(np.stack([ll if m in lls and (ll := lls[m][i]) is not None
+                                               else np.zeros(n_classes) for i in range(k)]),
+                                     axis=0) if k else np.zeros((0, n_classes)))
+        truth_rows.append(np.full(k, truth, dtype=np.int64))
+        trial_rows.append(np.full(k, index, dtype=np.int64))
+    cum = {m: np.concatenate(v) for m, v in rows.items()}
+    truths = np.concatenate(truth_rows) if truth_rows else np.zeros(0, dtype=np.int64)
+    trial_of = np.concatenate(trial_rows) if trial_rows else np.zeros(0, dtype=np.int64)
+    steps = np.bincount(trial_of, minlength=len(heldout)).astype(float)
+    with_steps = steps > 0
+    picked = np.arange(len(truths))
 
     def loss(weights: dict[str, float]) -> float:
-        total = 0.0
-        for truth, cum in trials:
-            logits = sum((w * cum[m] for m, w in weights.items() if m in cum),
-                         np.zeros_like(next(iter(cum.values()))))
-            log_post = logits - logsumexp(logits, axis=1)[:, None]
-            if score == "log":
-                total += float(np.mean(-log_post[:, truth]))
-                continue
+        logits = sum((w * cum[m] for m, w in weights.items() if m in cum),
+                     np.zeros((len(truths), n_classes)))
+        log_post = logits - logsumexp(logits, axis=1)[:, None]
+        if score == "log":
+            per_row = -log_post[picked, truths]
+        else:
             post = np.exp(log_post)
-            post[:, truth] -= 1.0
-            total += float(np.mean(np.sum(post * post, axis=1)))
-        return total / len(trials)
+            post[picked, truths] -= 1.0
+            per_row = np.sum(post * post, axis=1)
+        per_trial = np.bincount(trial_of, weights=per_row, minlength=len(heldout))
+        # the mean over every trial's steps, then over the trials
+        return float(np.sum(per_trial[with_steps] / steps[with_steps]) / len(heldout))
 
     scale = min(WEIGHT_GRID, key=lambda w: loss({m: w for m in models}))
     weights = {m: scale for m in models}
