@@ -26,6 +26,7 @@ from prehension._cli_common import (
     overwrite_option,
     progress_callback,
     stream_paths,
+    warn_outside,
     workers_option,
 )
 
@@ -186,6 +187,8 @@ def track(videos: tuple[Path, ...], object_image: Path | None, out: Path | None,
             if target is not None:
                 _write_camera_session(video, result, labels, classified, plan.stage(target),
                                       stride, calibration)
+            if classified is not None:
+                warn_outside(classified.input, classified.outside)
             lines.extend(_track_lines(video, done, as_json, (drawn, target)))
     for line in lines:
         click.echo(line)

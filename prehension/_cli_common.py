@@ -152,6 +152,14 @@ def handle_errors(command: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
+def warn_outside(name: str, outside: Sequence[str]) -> None:
+    """Warn on stderr that ``name`` lies outside what the model was trained on
+    (:attr:`prehension.pipeline.Classification.outside`); nothing if it does not."""
+    if outside:
+        click.echo(f"prehension: warning: {name}: outside what the model was trained on "
+                   f"({'; '.join(outside)}): the result may mean nothing", err=True)
+
+
 def stderr_is_terminal() -> bool:
     """Whether progress should be shown (stderr is a terminal)."""
     stream = sys.stderr

@@ -25,6 +25,7 @@ from prehension._cli_common import (
     overwrite_option,
     progress,
     read_sessions,
+    warn_outside,
     workers_option,
 )
 from prehension._cli_files import output_targets, source_name
@@ -172,6 +173,7 @@ def classify(model_path: str, inputs: tuple[str, ...], object_image: str | None,
     hits: list[bool] = []
     truths: list[str | None] = []
     for (result, truth, _, _), output in zip(done, outputs, strict=True):
+        warn_outside(result.input, result.outside)
         truths.append(truth)
         hits.append(truth == result.label if truth is not None else False)
         if as_json:

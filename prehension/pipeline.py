@@ -25,6 +25,7 @@ from fusion.errors import FusionError, ModelMismatchError  # noqa: F401  (re-exp
 from fusion.model_file import load_model, save_model
 from fusion.recogniser import RecogniserConfig, TaskRecogniser, paper_config
 from fusion.recognition import Recognition
+from prehension.domain import InputDomain, one_modality
 from tasks.errors import TaskError
 from tasks.generalize import GeneralizeConfig, GeneralTrajectory, generalize_sessions
 from tasks.grasp_types import GraspTypeModel
@@ -178,6 +179,8 @@ class Model:
     ----------
     recogniser : TaskRecogniser
     step_config : StepConfig
+    domain : InputDomain
+        What it was trained on: the sessions it can judge (:mod:`prehension.domain`).
     grasp_model : GraspTypeModel or None
         Glove grasp types learned from the training sessions' flexure.
     n_sessions : int
@@ -185,6 +188,7 @@ class Model:
 
     recogniser: TaskRecogniser
     step_config: StepConfig
+    domain: InputDomain
     grasp_model: GraspTypeModel | None = None
     n_sessions: int = 0
 
@@ -206,6 +210,7 @@ class Model:
             "target": self.target,
             "classes": list(self.classes),
             "step_config": asdict(self.step_config),
+            "input": self.domain.to_dict(),
             "recogniser": self.recogniser.to_dict(),
             "grasp_model": self.grasp_model.to_dict() if self.grasp_model else None,
             "n_sessions": self.n_sessions,
@@ -249,7 +254,8 @@ class Model:
             part.sub("tables").sub("grasp_type").same(
                 "tables", table.tables_.shape[2], len(grasp.type_names_),
                 "one column per grasp type:")
-        return cls(recogniser, steps, grasp, fields.integer("n_sessions", 1))
+        domain = InputDomain.from_dict(fields.raw("input"), str(path))
+        return cls(recogniser, steps, domain, grasp, fields.integer("n_sessions", 1))
 
     def __repr__(self) -> str:
         return (f"Model(target={self.target!r}, classes={list(self.classes)}, "
@@ -310,6 +316,7 @@ def train(
     """
     check_target(target)
     sessions = _labelled(sessions, target)
+    one_modality(sessions)  # refused before any work
     config = steps or step_config(method)
     show = progress or _no_progress
     grasp_model = None
@@ -329,7 +336,7 @@ def train(
     groups = [str(v) for v in subjects] if all(v is not None for v in subjects) else None
     learner = TaskRecogniser(target, recogniser or recogniser_config(method)).fit(
         features, labels, groups, prefixes if any(prefixes) else None)
-    return Model(learner, config, grasp_model, len(sessions))
+    return Model(learner, config, InputDomain.of(sessions), grasp_model, len(sessions))
 
 
 def general_trajectories(
@@ -362,10 +369,17 @@ def general_trajectories(
 # -- classification -------------------------------------------------------------------
 @dataclass(frozen=True)
 class Classification:
-    """A classified input: the recognition plus where it came from."""
+    """A classified input: the recognition, where it came from, and whether the
+    model could judge it (``outside``: why it lies beyond the training data)."""
 
     input: str
     recognition: Recognition
+    outside: tuple[str, ...] = ()
+
+    @property
+    def in_distribution(self) -> bool:
+        """Whether the input is within what the model was trained on."""
+        return not self.outside
 
     @property
     def label(self) -> str:
@@ -376,7 +390,9 @@ class Classification:
         return self.recognition.decided_at_step
 
     def to_dict(self) -> dict[str, Any]:
-        return {"input": self.input, **self.recognition.to_dict()}
+        return {"input": self.input, **self.recognition.to_dict(),
+                "in_distribution": self.in_distribution,
+                **({"outside": list(self.outside)} if self.outside else {})}
 
     def __repr__(self) -> str:
         r = self.recognition
@@ -396,7 +412,9 @@ def classify(
     ------
     ModelMismatchError
         The session is labelled with a value of the model's target that the
-        model does not know (it was trained for other classes).
+        model does not know (it was trained for other classes), or is of
+        another modality or lacks a stream the model needs
+        (:meth:`prehension.domain.InputDomain.check`).
     TaskError, FusionError
         The session has no hand trajectory, is too short, or lacks every feature.
     """
@@ -410,8 +428,9 @@ def classify(
         # the errors of tasks name session.name: make it the input the caller knows
         session = replace(session, name=name)
     session = seen_until(session, until)
+    outside = model.domain.check(session, session.name)
     features = model.features(session)
-    return Classification(session.name, model.recogniser.classify(features))
+    return Classification(session.name, model.recogniser.classify(features), outside)
 
 
 def seen_until(session: Session, seconds: float | None) -> Session:

@@ -13,7 +13,7 @@ from datasets.synthetic import simulate_dataset
 from tests.prehension._cli import PREFIX, assert_one_line_error, run
 
 CLASSIFY_FIELDS = {"input", "target", "label", "confidence", "decided", "decided_at_step",
-                   "steps", "models", "weights"}
+                   "steps", "models", "weights", "in_distribution"}
 EVALUATE_FIELDS = {"target", "folds", "n", "accuracy", "confusion", "early", "baseline"}
 
 

@@ -148,6 +148,11 @@ def test_with_the_digest_recomputed_every_field_is_checked(trained: dict[str, An
         # accepted: only a valid value, and then it classifies without a traceback
         output = pipeline.classify(model, trained["session"]).to_dict()
         if output != trained["expected"]:
+            judged = {k: v for k, v in output.items() if k not in ("in_distribution", "outside")}
+            if name.startswith("input.") and judged == {
+                    k: v for k, v in trained["expected"].items() if k != "in_distribution"}:
+                # a valid record of other training data: only the judgement changes
+                continue
             assert how == "minus-one" and name.startswith(FREE_NUMBERS), (name, how)
         accepted.append((name, how))
     # what the checks let through is -1 as a coordinate, a grasp type's new

@@ -27,7 +27,7 @@ from prehension.pipeline import Classification, Model
 
 #: Fields of one ``classify --json`` line (docs/cli.md).
 CLASSIFY_FIELDS = {"input", "target", "label", "confidence", "decided", "decided_at_step",
-                   "steps", "models", "weights"}
+                   "steps", "models", "weights", "in_distribution"}
 STEP_FIELDS = {"step", "phase", "t_end", "complete", "posterior"}
 #: Acceptance thresholds of the issue.
 MIN_ACCURACY = 0.95

@@ -1,0 +1,203 @@
+"""What a model can judge: the input it was trained on, recorded in the model.
+
+A model learned from tracker sessions reads hand positions in metres; one
+learned from camera tracks reads pixels. Its features assume the streams it
+was trained with (a tactile stream changes the step layout, a glove adds the
+grasp types), and its tables and neighbours have only seen recordings of the
+durations and sizes of its training set. :class:`InputDomain` records that
+at training time, and at classification time
+
+* refuses an input of another modality (so other units) or without a stream
+  every training session had: the answer would be a number with no meaning
+  (:class:`~fusion.errors.ModelMismatchError`, one line saying what the model
+  needs);
+* lists what is far outside the training ranges - longer or larger by more
+  than :data:`RANGE_FACTOR`, or with streams the model never saw - so that
+  the result says ``"in_distribution": false`` and the command warns.
+
+A recording cut early (``classify --until``, or one that stopped) is a prefix
+of something seen in training: shorter and smaller is never flagged.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from datasets.fields import Fields
+from datasets.session import Session
+from fusion.errors import FusionError, ModelMismatchError
+from tasks.steps import hand_trajectory
+
+#: Units of the hand positions of each modality (docs/formats.md#units-and-frames).
+UNITS = {"tracker": "metres", "camera": "pixels"}
+
+#: How far beyond the longest (largest) training recording an input is still
+#: judged in distribution. Measured on the 330 real FasTrak trajectories
+#: leaving one user out: no held-out trial is longer or larger than 1.25x the
+#: other users' longest and largest (``benchmarks/RESULTS.md``, "What a model
+#: can judge"); 1.5 leaves room for a slower or wider subject.
+RANGE_FACTOR = 1.5
+
+#: The streams a session may hold, in the order they are named.
+STREAMS = ("tracker", "glove", "tactile", "camera")
+
+
+def modality(session: Session) -> str | None:
+    """``tracker`` or ``camera``: where the hand trajectory comes from
+    (:func:`tasks.steps.hand_trajectory` reads the tracker first); None for
+    a session with neither (which the step extraction refuses)."""
+    if session.tracker is not None:
+        return "tracker"
+    return "camera" if session.camera is not None else None
+
+
+def one_modality(sessions: Sequence[Session]) -> str:
+    """The modality of the training sessions.
+
+    Raises
+    ------
+    FusionError
+        When they mix tracker sessions and camera tracks (metres and pixels).
+    """
+    first: dict[str, str] = {}
+    for session in sessions:
+        kind = modality(session)
+        if kind is not None:
+            first.setdefault(kind, session.name)
+    if len(first) > 1:
+        raise FusionError(
+            f"{first['camera']}: a camera track (pixels) among tracker sessions (metres, "
+            f"e.g. {first['tracker']}): train one model per modality")
+    return next(iter(first), "tracker")
+
+
+def _extent(points: np.ndarray) -> float:
+    """Diagonal of the hand path's bounding box, in the modality's units."""
+    finite = points[np.all(np.isfinite(points), axis=1)]
+    if len(finite) == 0:
+        return 0.0
+    return float(np.linalg.norm(finite.max(axis=0) - finite.min(axis=0)))
+
+
+def _measure(session: Session) -> tuple[float, float]:
+    t, points = hand_trajectory(session)
+    return (float(t[-1] - t[0]) if len(t) else 0.0), _extent(points)
+
+
+@dataclass(frozen=True)
+class InputDomain:
+    """The input a model was trained on.
+
+    Attributes
+    ----------
+    modality : str
+        ``tracker`` or ``camera``.
+    streams : tuple of str
+        The streams every training session had (:data:`STREAMS` order).
+    duration_s : (float, float)
+        Shortest and longest hand trajectory, s.
+    extent : (float, float)
+        Smallest and largest bounding-box diagonal of the hand path, in :attr:`units`.
+    """
+
+    modality: str
+    streams: tuple[str, ...]
+    duration_s: tuple[float, float]
+    extent: tuple[float, float]
+
+    @property
+    def units(self) -> str:
+        return UNITS[self.modality]
+
+    @classmethod
+    def of(cls, sessions: Sequence[Session]) -> InputDomain:
+        """The domain of the training sessions (each with a hand trajectory).
+
+        Raises
+        ------
+        FusionError
+            When they mix tracker sessions and camera tracks (:func:`one_modality`).
+        """
+        kind = one_modality(sessions)
+        shared = set.intersection(*(set(s.streams()) for s in sessions))
+        sizes = np.array([_measure(s) for s in sessions])
+        return cls(kind, tuple(k for k in STREAMS if k in shared),
+                   (float(sizes[:, 0].min()), float(sizes[:, 0].max())),
+                   (float(sizes[:, 1].min()), float(sizes[:, 1].max())))
+
+    def needs(self) -> str:
+        """What the model needs, in words."""
+        return (f"{self.modality} sessions (hand positions in {self.units}; streams: "
+                f"{', '.join(self.streams)})")
+
+    def check(self, session: Session, name: str) -> tuple[str, ...]:
+        """Refuse what the model cannot judge; list what lies outside its training.
+
+        Returns
+        -------
+        tuple of str
+            Why ``session`` is out of distribution, one phrase each; empty
+            when it is within.
+
+        Raises
+        ------
+        ModelMismatchError
+            Another modality, or a stream the model needs is missing.
+        """
+        kind = modality(session)
+        if kind is None:
+            return ()  # no hand trajectory: the step extraction says so
+        if kind != self.modality:
+            what = "a camera track" if kind == "camera" else "a tracker session"
+            raise ModelMismatchError(
+                f"{name}: {what} (hand positions in {UNITS[kind]}); the model was trained on "
+                f"{self.needs()}")
+        have = set(session.streams())
+        missing = [k for k in self.streams if k not in have]
+        if missing:
+            raise ModelMismatchError(
+                f"{name}: no {' or '.join(missing)} stream; the model was trained on "
+                f"{self.needs()}")
+        outside = []
+        extra = [k for k in STREAMS if k in have and k not in self.streams]
+        if extra:
+            outside.append(f"it has {' and '.join(extra)}, which the model was not trained on")
+        duration, extent = _measure(session)
+        if duration > RANGE_FACTOR * self.duration_s[1]:
+            outside.append(f"{duration:.1f} s long; the model was trained on "
+                           f"{self.duration_s[0]:.1f}-{self.duration_s[1]:.1f} s")
+        if extent > RANGE_FACTOR * self.extent[1]:
+            outside.append(f"the hand spans {extent:.3g} {self.units}; the model was trained "
+                           f"on {self.extent[0]:.3g}-{self.extent[1]:.3g} {self.units}")
+        return tuple(outside)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"modality": self.modality, "units": self.units, "streams": list(self.streams),
+                "duration_s": list(self.duration_s), "extent": list(self.extent)}
+
+    @classmethod
+    def from_dict(cls, data: Any, source: str, where: str = "input") -> InputDomain:
+        """Read :meth:`to_dict` output back, every field checked.
+
+        Raises
+        ------
+        ModelMismatchError
+        """
+        fields = Fields(data, source, where, ModelMismatchError)
+        kind = fields.text("modality", tuple(UNITS))
+        fields.same("units", fields.text("units", tuple(UNITS.values())), UNITS[kind],
+                    f"the units of {kind} sessions:")
+        streams = fields.names("streams", 1, STREAMS)
+        if kind not in streams:
+            fields.fail("streams", f"a list holding {kind!r}", list(streams))
+        ranges = []
+        for key in ("duration_s", "extent"):
+            low, high = fields.array(key, (2,), 0)
+            if low > high:
+                fields.fail(key, "[shortest, longest]", [low, high])
+            ranges.append((float(low), float(high)))
+        return cls(kind, streams, ranges[0], ranges[1])
