@@ -1,7 +1,8 @@
 """Tekscan I-Scan / Grip ASCII movie exports (docs/formats.md#device-logs).
 
-An export starts with header lines ``KEY value`` (spreadsheet exports pad
-values with commas: ``ROWS 16,,,,``), then for every frame a line
+An export starts with header lines ``KEY value``, the key and the value (and
+its unit) separated by spaces or, as a CSV export writes them, by commas
+(``ROWS 16,,,,``, ``ROWS,16,,,``, ``SENSEL_AREA,1.6129,cm2,,``), then for every frame a line
 ``Frame N`` (possibly followed by comma separated extras), ``ROWS`` lines of
 ``COLS`` comma separated values, and a blank line. ``B`` marks a blanked
 cell: NaN in the pressure, left out of the force.
@@ -57,7 +58,7 @@ RAW_FULL_SCALE = 255
 _BLANK = "B"
 
 _Path = str | os.PathLike[str]
-_HEADER_LINE = re.compile(r"([A-Za-z][A-Za-z0-9_]*)[ \t]*(.*)")
+_HEADER_LINE = re.compile(r"([A-Za-z][A-Za-z0-9_]*)(?:[ \t]*,|[ \t]+|$)(.*)")
 _FRAME_LINE = re.compile(r"frame[ \t]+(\d+)", re.IGNORECASE)
 _REQUIRED = ("ROWS", "COLS", "SENSEL_AREA", "SECONDS_PER_FRAME", "UNITS")
 
@@ -162,7 +163,9 @@ def read_tekscan(path: _Path) -> TactileStream:
     while index < len(lines) and not _FRAME_LINE.match(lines[index].strip()):
         match = _HEADER_LINE.match(lines[index].strip())
         if match:
-            header.values[match[1].upper()] = (match[2].strip().rstrip(",").strip(), index + 1)
+            # comma-separated cells (a value, then maybe its unit) read as space-separated
+            parts = [part.strip() for part in match[2].split(",")]
+            header.values[match[1].upper()] = (" ".join(p for p in parts if p), index + 1)
         index += 1
     for key in _REQUIRED:
         header.text(key)

@@ -176,3 +176,24 @@ def test_missing_header_key_no_frames_missing_file(test_data: Path, tmp_path: Pa
         read_tekscan(path)
     with pytest.raises(DatasetError, match="no such file"):
         read_tekscan(tmp_path / "none.csv")
+
+
+def test_comma_separated_header_reads_like_spaces(test_data: Path, tmp_path: Path) -> None:
+    # a CSV export writes every header cell apart: ROWS,16,,, and SENSEL_AREA,1.6129,cm2,,
+    lines = (test_data / "tekscan" / "grip_kpa.csv").read_text().splitlines()
+    header = [line.rstrip(",").replace(" ", ",") + ",," if not line.startswith(("Frame", ","))
+              and line[:1].isalpha() else line for line in lines[:16]]
+    assert header[3] == "ROWS,2,," and header[7] == "SENSEL_AREA,25.0,mm2,,"
+    path = tmp_path / "commas.csv"
+    path.write_text("\n".join(header + lines[16:]) + "\n")
+    spaced = read_tekscan(test_data / "tekscan" / "grip_kpa.csv")
+    commas = read_tekscan(path)
+    np.testing.assert_array_equal(commas.pressure_kpa, spaced.pressure_kpa)
+    np.testing.assert_array_equal(commas.t, spaced.t)
+    assert commas.sensel_area_m2 == spaced.sensel_area_m2
+    # the unit in the next cell counts: cm2, not the default mm2
+    path.write_text(path.read_text().replace("SENSEL_AREA,25.0,mm2", "SENSEL_AREA,1.6129,cm2"))
+    assert read_tekscan(path).sensel_area_m2 == pytest.approx(1.6129e-4)
+    path.write_text(path.read_text().replace("ROWS,2,,", "ROWS,,,"))
+    with pytest.raises(LogParseError, match=r"commas.csv:4: expected ROWS > 0"):
+        read_tekscan(path)
