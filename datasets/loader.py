@@ -76,7 +76,9 @@ def find_inputs(paths: Iterable[_Path]) -> list[Path]:
     Returns
     -------
     list of Path
-        Without duplicates, in order.
+        Without duplicates, in order: a file reached twice (a symlinked
+        sub-folder, a link to a file, the same file given twice) counts once,
+        under the first path it was found by; a symlink loop is not followed.
 
     Raises
     ------
@@ -89,19 +91,28 @@ def find_inputs(paths: Iterable[_Path]) -> list[Path]:
         if not path.exists():
             raise DatasetError(f"{path}: no such file or folder; expected {_EXPECTED}")
         if path.is_dir() and not is_raw_folder(path):
-            out.extend(_scan(path))
+            out.extend(_scan(path, set()))
         else:
             out.append(path)
-    return list(dict.fromkeys(out))
+    unique: dict[Path, Path] = {}
+    for path in out:
+        unique.setdefault(path.resolve(), path)
+    return list(unique.values())
 
 
-def _scan(folder: Path) -> list[Path]:
+def _scan(folder: Path, visiting: set[Path]) -> list[Path]:
+    """The inputs under ``folder``; ``visiting`` holds the resolved folders above it
+    (a symlink back to one of them would recurse for ever)."""
+    here = folder.resolve()
+    if here in visiting:
+        return []
+    visiting = visiting | {here}
     found: list[Path] = []
     for entry in sorted(folder.iterdir()):
         if entry.name.startswith("."):
             continue
         if entry.is_dir():
-            found.extend([entry] if is_raw_folder(entry) else _scan(entry))
+            found.extend([entry] if is_raw_folder(entry) else _scan(entry, visiting))
         elif _is_input_file(entry):
             found.append(entry)
     return found

@@ -177,3 +177,19 @@ def test_load_sessions_passes_videos_to_the_camera_path_and_reports_progress(
     named = load_sessions([mixed / "m1.mcap", mixed / "b_sub"], named_by_input=True)
     assert [s.name for s in named] == [str(mixed / "m1.mcap"), str(mixed / "b_sub" / "raw_trial"),
                                        str(mixed / "b_sub" / "user2_cup3.traj")]
+
+
+def test_a_symlinked_sub_folder_counts_its_sessions_once(tmp_path: Path) -> None:
+    rng = np.random.default_rng(3)
+    root = tmp_path / "data"
+    (root / "real").mkdir(parents=True)
+    for name in ("a", "b"):
+        write_session_mcap(Session(name, {}, tracker(rng, ("wrist",))),
+                           root / "real" / f"{name}.mcap")
+    (root / "again").symlink_to(root / "real", target_is_directory=True)
+    (root / "real" / "loop").symlink_to(root, target_is_directory=True)  # back to the top
+    (root / "c.mcap").symlink_to(root / "real" / "a.mcap")
+    found = find_inputs([root])
+    # each file once, under the first path that reaches it (sorted: again/ before real/)
+    assert [p.relative_to(root).as_posix() for p in found] == ["again/a.mcap", "again/b.mcap"]
+    assert len(load_sessions([root, root / "again" / "b.mcap"])) == 2
