@@ -104,7 +104,7 @@ def _tracker_stream(path: _Path, table: Table) -> TrackerStream:
             path, None, "4x4 matrices, four lines of four numbers each", "an empty file"
         )
     if rows % 4:
-        line, text = table.locate(rows - 1)
+        line, text = _short_block(table)
         raise LogParseError(path, line, "a complete 4x4 matrix (four rows)", text)
     matrices = table.values.reshape(-1, 4, 4)
     off = np.flatnonzero(np.abs(matrices[:, 3, :] - _BOTTOM_ROW).max(axis=1) > BOTTOM_ROW_TOLERANCE)
@@ -119,6 +119,23 @@ def _tracker_stream(path: _Path, table: Table) -> TrackerStream:
         stations=(TRAJ_ROLE,),
         frame="file",
     )
+
+
+def _short_block(table: Table) -> tuple[int, str]:
+    """1-based line and text of the last row of the first matrix that is not four
+    rows (matrices are separated by blank lines); the file's last row when the
+    blank lines do not tell."""
+    start = count = 0
+    for number, line in enumerate([*table.lines, ""]):
+        if line.split() and not line.lstrip().startswith("#"):
+            start, count = (number, 0) if count == 0 else (start, count)
+            count += 1
+        elif count:
+            if count != 4:
+                last = start + count - 1
+                return last + 1, table.text(last)
+            count = 0
+    return table.locate(table.values.shape[0] - 1)
 
 
 def _read_chunked(path: _Path) -> TrackerStream | None:

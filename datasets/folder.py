@@ -151,7 +151,9 @@ def _load_json(path: Path) -> dict[str, Any]:
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
-        found = text.splitlines()[exc.lineno - 1] if text.splitlines() else ""
+        lines = text.splitlines()
+        # a file cut short fails past its last line: show the end of the file
+        found = lines[exc.lineno - 1] if exc.lineno <= len(lines) else "the end of the file"
         raise LogParseError(path, exc.lineno, f"JSON ({exc.msg} at column {exc.colno})",
                             found.strip()) from None
     if not isinstance(doc, dict):

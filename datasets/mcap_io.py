@@ -229,14 +229,28 @@ def read_derived(path: str | Path) -> tuple[tuple[Phase, ...], tuple[PosteriorRe
     return tuple(phases), tuple(posteriors)
 
 
+def _utf8(text: str) -> str:
+    """``text`` as MCAP can hold it (UTF-8): the bytes of a file name that is not
+    UTF-8 (which Python keeps as lone surrogates) become U+FFFD."""
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        try:
+            raw = text.encode("utf-8", "surrogateescape")
+        except UnicodeEncodeError:
+            raw = text.encode("utf-8", "surrogatepass")
+        return raw.decode("utf-8", "replace")
+    return text
+
+
 def _session_metadata(session: Session, path: Path) -> dict[str, str]:
     """The ``session`` metadata record (see the module docstring)."""
-    meta = {"name": session.name, "format_version": FORMAT_VERSION}
+    meta = {"name": _utf8(session.name), "format_version": FORMAT_VERSION}
     for prefix, values in (("label.", session.labels), ("source.", session.source)):
         for key, value in values.items():
             if not isinstance(value, str):
                 raise SessionFormatError(path, f"{prefix}{key}", "a string")
-            meta[prefix + key] = value
+            meta[_utf8(prefix + key)] = _utf8(value)
     meta["truth_phases"] = json.dumps(
         [{"name": p.name, "start": p.start, "end": p.end} for p in session.truth_phases]
     )

@@ -160,6 +160,16 @@ def warn_outside(name: str, outside: Sequence[str]) -> None:
                    f"({'; '.join(outside)}): the result may mean nothing", err=True)
 
 
+def keep_file_name_bytes() -> None:
+    """Print a file name that is not UTF-8 (Python holds its bytes as lone
+    surrogates) as the bytes it has, as ``ls`` does, instead of failing."""
+    for stream in (sys.stdout, sys.stderr):
+        reconfigure = getattr(stream, "reconfigure", None)
+        if reconfigure is not None:
+            with contextlib.suppress(ValueError, OSError):
+                reconfigure(errors="surrogateescape")
+
+
 def stderr_is_terminal() -> bool:
     """Whether progress should be shown (stderr is a terminal)."""
     stream = sys.stderr

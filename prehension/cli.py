@@ -31,6 +31,7 @@ from prehension._cli_common import (
     install_signal_handlers,
     json_line,
     json_option,
+    keep_file_name_bytes,
     label_option,
     map_paths,
     overwrite_option,
@@ -87,6 +88,7 @@ def main() -> None:
     No command replaces an existing file unless --overwrite is given.
     """
     install_signal_handlers()
+    keep_file_name_bytes()
     # FFmpeg logs its own complaints about a bad video ("moov atom not found")
     # straight to stderr; the CLI reports a bad video in its single line instead.
     os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", QUIET_FFMPEG_LOG_LEVEL)

@@ -87,6 +87,8 @@ SAMPLE = "1 0 0 0.1\n0 1 0 0.2\n0 0 1 0.3\n0 0 0 1\n\n"
         (SAMPLE + "1 0 0 0.1\n0 1 x 0.2\n", 7, "expected a number, found 'x'"),
         (SAMPLE + "1 0 0 0.1\n0 1 0.2\n", 7, r"4 numbers, not 3"),
         (SAMPLE + "1 0 0 0.1\n0 1 0 0.2\n0 0 1 0.3\n", 8, "complete 4x4 matrix"),  # truncated
+        # one line missing in the middle: named where the block is short, not at the end
+        (SAMPLE + "1 0 0 0.1\n0 1 0 0.2\n0 0 0 1\n\n" + SAMPLE * 3, 8, "complete 4x4 matrix"),
         (SAMPLE + "1 0 0 0.1\n0 1 0 0.2\n0 0 1 0.3\n0 0 1 1\n", 9, "bottom row 0 0 0 1"),
         (
             SAMPLE.replace("0 0 0 1\n", "0 0 0 1\r\n") + "1 0 0 0.1\r\n0 1 0 0.2\r\n0 0 1 0.3\r\n",
