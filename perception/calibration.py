@@ -248,7 +248,8 @@ def _refine(p: np.ndarray, xh: np.ndarray, uv: np.ndarray,
 
 
 def fit_projection(points_3d: np.ndarray, points_2d: np.ndarray,
-                   config: CalibrationConfig = CalibrationConfig()) -> Calibration:
+                   config: CalibrationConfig = CalibrationConfig(), *,
+                   source: str | os.PathLike[str] | None = None) -> Calibration:
     """Fit the tracker -> image projection to corresponding points.
 
     Parameters
@@ -258,6 +259,8 @@ def fit_projection(points_3d: np.ndarray, points_2d: np.ndarray,
     points_2d : ndarray, shape (n, 2), px
         Where the same points appear in the image.
     config : CalibrationConfig
+    source : path-like, optional
+        The file the points came from, named first in every error message.
 
     Returns
     -------
@@ -270,6 +273,16 @@ def fit_projection(points_3d: np.ndarray, points_2d: np.ndarray,
         values, or a degenerate configuration (coincident, collinear or
         coplanar tracker points, collinear image points).
     """
+    try:
+        return _fit_projection(points_3d, points_2d, config)
+    except CalibrationError as error:
+        if source is None:
+            raise
+        raise CalibrationError(f"{source}: {error}") from None
+
+
+def _fit_projection(points_3d: np.ndarray, points_2d: np.ndarray,
+                    config: CalibrationConfig) -> Calibration:
     xyz = np.asarray(points_3d, dtype=np.float64)
     uv = np.asarray(points_2d, dtype=np.float64)
     if xyz.ndim != 2 or xyz.shape[1] != 3 or uv.ndim != 2 or uv.shape[1] != 2 \

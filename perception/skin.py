@@ -183,11 +183,11 @@ class SkinModel:
         hist = cv2.calcHist([hsv], [0], valid, [self.config.hue_bins], list(HUE_RANGE))
         return hist.ravel().astype(np.float64)
 
-    def _set_histogram(self, counts: np.ndarray) -> None:
+    def _set_histogram(self, counts: np.ndarray, source: str = "skin sample") -> None:
         total = float(counts.sum())
         if total <= 0:
             raise PerceptionError(
-                "skin sample: expected coloured pixels (saturation >= "
+                f"{source}: expected coloured pixels (saturation >= "
                 f"{self.config.min_saturation}, value >= {self.config.min_value}), found none"
             )
         self.histogram_ = counts / total
@@ -248,7 +248,8 @@ class SkinModel:
         self.face_boxes_ = boxes
         return self
 
-    def fit_image(self, skin_bgr: np.ndarray, mask: np.ndarray | None = None) -> SkinModel:
+    def fit_image(self, skin_bgr: np.ndarray, mask: np.ndarray | None = None,
+                  source: str = "skin sample") -> SkinModel:
         """Learn the histogram from an image of skin (``--skin IMAGE``).
 
         Parameters
@@ -256,6 +257,8 @@ class SkinModel:
         skin_bgr : ndarray, shape (h, w, 3), uint8
         mask : ndarray, shape (h, w), optional
             Non-zero where the image shows skin; all of it when omitted.
+        source : str, default "skin sample"
+            The image file, for the error message.
 
         Raises
         ------
@@ -268,7 +271,7 @@ class SkinModel:
                 "skin image: expected an (h, w, 3) uint8 BGR image, "
                 f"got {image.shape} {image.dtype}"
             )
-        self._set_histogram(self._hue_histogram(image, mask))
+        self._set_histogram(self._hue_histogram(image, mask), source)
         self.face_boxes_ = []
         return self
 
@@ -356,7 +359,8 @@ class SkinModel:
         if os.fspath(path).lower().endswith(".json"):
             return cls.load(path)
         return cls().fit_image(read_image(
-            path, "an image of skin (PNG, JPEG, ...) or a skin model (.json)"))
+            path, "an image of skin (PNG, JPEG, ...) or a skin model (.json)"),
+            source=os.fspath(path))
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> SkinModel:

@@ -57,7 +57,7 @@ def calibrate(pairs: Path, out: Path, overwrite: bool, as_json: bool) -> None:
     plan = OutputPlan(overwrite=overwrite, inputs=[pairs])
     plan.add(out)
     tracker_points, image_points = read_pairs(pairs)
-    calibration = fit_projection(tracker_points, image_points)
+    calibration = fit_projection(tracker_points, image_points, source=pairs)
     with plan:
         calibration.save(plan.stage(out))
     error = calibration.reprojection_error_px
@@ -284,8 +284,10 @@ def _track_lines(video: Path, tracked: _Tracked, as_json: bool,
     grasp = "no grasp found" if result.grasp_frame is None else (
         f"grasp at frame {result.grasp_frame} "
         f"({result.frames[result.grasp_frame].t:.2f} s)")
+    # the processing speed against the video's own rate: "240 fps" beside a 30 fps
+    # video read as the video's rate
     lines.append(f"{video}: {len(result.frames)} frames, hand lost in {lost}, {grasp}, "
-                 f"{result.fps:.0f} fps")
+                 f"processed at {result.fps / result.video_fps:.1f}x real time")
     lines.extend(f"wrote {path}" for path in written if path is not None)
     return lines
 

@@ -7,8 +7,9 @@ from :mod:`fusion`.
 
 from __future__ import annotations
 
+import contextlib
 import os
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -429,8 +430,22 @@ def classify(
         session = replace(session, name=name)
     session = seen_until(session, until)
     outside = model.domain.check(session, session.name)
-    features = model.features(session)
-    return Classification(session.name, model.recogniser.classify(features), outside)
+    with _naming(session.name):
+        recognition = model.recogniser.classify(model.features(session))
+    return Classification(session.name, recognition, outside)
+
+
+@contextlib.contextmanager
+def _naming(name: str) -> Iterator[None]:
+    """Prefix ``name`` to a step or fusion error that names no input
+    (``points: expected finite values``, ``every class has zero likelihood``)."""
+    try:
+        yield
+    except (TaskError, FusionError) as error:
+        if str(error).startswith(f"{name}:"):
+            raise
+        kind = TaskError if isinstance(error, TaskError) else FusionError
+        raise kind(f"{name}: {error}") from None
 
 
 def seen_until(session: Session, seconds: float | None) -> Session:

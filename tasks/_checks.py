@@ -115,6 +115,9 @@ def check_hand_tracker(session: Session, why: str) -> TrackerStream:
         When the session has no tracker stream, or none of its stations is
         the wrist or a finger (e.g. a Liberty log whose stations are only
         numbered ``station<n>``).
+    TaskError
+        When the hand's position is not finite at some sample (a NaN in the
+        log), naming the session, the station and the first such sample.
     """
     tracker = session.tracker
     if tracker is None:
@@ -127,4 +130,11 @@ def check_hand_tracker(session: Session, why: str) -> TrackerStream:
             f"{', '.join(tracker.stations) or 'no stations'} (name the stations' roles "
             "in a session.json)",
         )
+    lost = ~np.all(np.isfinite(tracker.hand_position()), axis=1)
+    if lost.any():
+        first = int(np.argmax(lost))
+        raise TaskError(
+            f"{session.name}: tracker station {tracker.hand_role()!r}: expected finite "
+            f"positions ({why}), found NaN or infinity at sample {first + 1} of "
+            f"{len(lost)} (t = {float(tracker.t[first]):.3f} s)")
     return tracker

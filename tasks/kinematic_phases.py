@@ -89,6 +89,11 @@ class KinematicConfig:
         pick-and-place trial in the dataset).
     min_samples : int
         Fewest samples a trajectory needs (10).
+    moving_speed_m_s : float
+        A hand whose peak speed (``peak_percentile``) stays below this never
+        moved: no contact events (0.05 m/s; the 330 dataset trials peak at
+        1.15 m/s at the least, a still hand's smoothed speed is rounding noise,
+        ~1e-13 m/s, whose minima would otherwise count as contacts).
     """
 
     smoothing_s: float = 0.15
@@ -97,6 +102,7 @@ class KinematicConfig:
     prominence_fraction: float = 0.15
     contact_band_m: float = 0.4
     min_samples: int = 10
+    moving_speed_m_s: float = 0.05
 
 
 @dataclass(frozen=True)
@@ -222,8 +228,8 @@ def contact_indices(
     smoothed = _signal.moving_average(positions, half, half)
     hand_speed = _signal.speed(t, smoothed)
     peak = float(np.percentile(hand_speed, config.peak_percentile))
-    if peak <= 0.0:
-        return np.zeros(0, dtype=np.int64), smoothed
+    if peak < config.moving_speed_m_s:
+        return np.zeros(0, dtype=np.int64), smoothed  # the hand never moved
     relative = hand_speed / peak
     minima = [
         i

@@ -142,7 +142,11 @@ def segment_phases(session: Session, config: PhaseConfig = PhaseConfig()) -> Seg
     has_force = session.tactile is not None and session.tactile.samples > 0
     if not has_force and not tracker.has("object"):
         up = _UP if tracker.frame == "session" else None
-        return segment_kinematic(tracker.t, tracker.hand_position(), config.kinematic, up=up)
+        try:
+            return segment_kinematic(tracker.t, tracker.hand_position(), config.kinematic,
+                                     up=up)
+        except TaskError as error:
+            raise TaskError(f"{session.name}: {error}") from None  # name the input
     return _segment_multimodal(session, tracker, config)
 
 

@@ -30,6 +30,12 @@ from tracking.frame_tracker import FrameTrack, FrameTracker, TrackConfig
 __all__ = ["FrameTrack", "TrackConfig", "TrackResult", "camera_stream", "track_video"]
 
 
+
+#: Smallest frame side the camera path reads, pixels: its whole-frame maps keep
+#: one pixel in 4 x 4 (:class:`tracking.hand_choice.HandChoiceConfig`), and a
+#: hand cannot be told from the scene in fewer than a few of them.
+MIN_FRAME_PX = 32
+
 @dataclass(frozen=True, eq=False)
 class TrackResult:
     """The tracks of a whole video.
@@ -69,7 +75,7 @@ class TrackResult:
     def __repr__(self) -> str:
         lost = sum(f.lost for f in self.frames)
         return (f"TrackResult({len(self.frames)} frames, {lost} lost, "
-                f"grasp_frame={self.grasp_frame}, {self.fps:.0f} fps)")
+                f"grasp_frame={self.grasp_frame}, processed at {self.fps:.0f} frames/s)")
 
 
 def track_video(
@@ -133,6 +139,12 @@ def track_video(
         if not first:
             raise VideoError(source, "at least one decodable frame")
         height, width = first[0].shape[:2]
+        if min(width, height) < MIN_FRAME_PX:
+            raise VideoError(source, f"frames of at least {MIN_FRAME_PX} x {MIN_FRAME_PX} "
+                             f"pixels, found {width} x {height}")
+        if _grayscale(first):
+            raise VideoError(source, "a colour video (the hand is found by its skin colour), "
+                             "found grayscale frames")
         frame_size = (width, height)
         constraints = constraints if constraints is not None else KinematicConstraints.default()
         # faces are searched only where the prior allows one: the cascade spends
@@ -217,3 +229,14 @@ def camera_stream(tracks: list[FrameTrack], image_size: tuple[int, int]) -> Came
         object_inliers=np.array([f.object_inliers for f in tracks], dtype=np.int64),
         image_size=image_size,
     )
+
+
+def _grayscale(frames: list[np.ndarray]) -> bool:
+    """Whether every frame has no colour: one channel, or three equal ones (a
+    grayscale file decodes as BGR with B = G = R, up to compression noise)."""
+    for frame in frames:
+        if frame.ndim == 3 and frame.shape[2] >= 3:
+            b, g, r = (frame[..., k].astype(np.int16) for k in range(3))
+            if max(int(np.abs(b - g).max()), int(np.abs(g - r).max())) > 2:
+                return False
+    return True

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -163,6 +164,8 @@ def test_track_human_output(short_video: tuple[Path, Path, VideoTruth]) -> None:
     line = result.stdout.strip()
     assert line.startswith(f"{video}: {len(truth.hand_center)} frames")
     assert "no grasp found" in line  # no object template, no grasp
+    # the processing speed is told against the video's own rate, not as "240 fps"
+    assert re.search(r", processed at \d+\.\dx real time$", line), line
 
 
 def test_track_hand_option(short_video: tuple[Path, Path, VideoTruth]) -> None:
