@@ -261,3 +261,13 @@ def test_acceptance_decided_by_the_end_of_the_lift(
     target: str, unseen: dict[str, Outcome]
 ) -> None:
     assert unseen[target].decided_by_lift() >= MIN_DECIDED_BY_LIFT, unseen[target].decided_by_lift()
+
+
+def test_a_fusion_error_names_the_input(task_model: Model, loaded: list[Session],
+                                        monkeypatch: pytest.MonkeyPatch) -> None:
+    def refuse(trial: object) -> None:
+        raise FusionError("every class has zero likelihood")
+
+    monkeypatch.setattr(task_model.recogniser, "classify", refuse)
+    with pytest.raises(FusionError, match=r"^s\.mcap: every class has zero likelihood$"):
+        prehension.classify(task_model, loaded[0], name="s.mcap")
