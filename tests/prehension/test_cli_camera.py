@@ -106,7 +106,7 @@ def test_track_without_a_face_says_to_pass_skin(tmp_path: Path) -> None:
     video = tmp_path / "wall.avi"
     writer = cv2.VideoWriter(str(video), cv2.VideoWriter.fourcc(*"MJPG"), 30.0, (160, 120))
     for _ in range(5):
-        writer.write(np.full((120, 160, 3), 90, np.uint8))
+        writer.write(np.full((120, 160, 3), (90, 110, 140), np.uint8))  # a coloured wall
     writer.release()
     message = assert_one_line_error(run("track", video, "-o", tmp_path / "t.mcap"), str(video))
     assert "--skin IMAGE" in message
