@@ -231,12 +231,19 @@ def camera_stream(tracks: list[FrameTrack], image_size: tuple[int, int]) -> Came
     )
 
 
+#: Largest spread between a pixel's channels in a grayscale video: it decodes
+#: as BGR with B = G = R up to the codec's rounding (a grey wall through mp4v
+#: reads 86, 89, 87). Skin needs far more: saturation 60 of 255 at value 32 is
+#: a spread of 8 (:class:`perception.skin.SkinConfig`).
+GRAY_SPREAD = 6
+
+
 def _grayscale(frames: list[np.ndarray]) -> bool:
-    """Whether every frame has no colour: one channel, or three equal ones (a
-    grayscale file decodes as BGR with B = G = R, up to compression noise)."""
+    """Whether no frame has a pixel with colour enough to be skin."""
     for frame in frames:
-        if frame.ndim == 3 and frame.shape[2] >= 3:
-            b, g, r = (frame[..., k].astype(np.int16) for k in range(3))
-            if max(int(np.abs(b - g).max()), int(np.abs(g - r).max())) > 2:
-                return False
+        if frame.ndim != 3 or frame.shape[2] < 3:
+            continue
+        spread = cv2.subtract(frame.max(axis=2), frame.min(axis=2))
+        if int(spread.max()) > GRAY_SPREAD:
+            return False
     return True

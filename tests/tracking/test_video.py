@@ -148,7 +148,7 @@ def test_unreadable_and_faceless_videos(tmp_path: Path) -> None:
     blank = tmp_path / "blank.mp4"
     writer = cv2.VideoWriter(str(blank), cv2.VideoWriter.fourcc(*"mp4v"), 30, (320, 240))
     for _ in range(5):
-        writer.write(np.full((240, 320, 3), 90, np.uint8))
+        writer.write(np.full((240, 320, 3), (90, 110, 140), np.uint8))  # a coloured wall
     writer.release()
     with pytest.raises(NoFaceFound, match=r"blank.mp4: expected a frontal face"):
         track_video(blank)
