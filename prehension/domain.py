@@ -131,7 +131,8 @@ class InputDomain:
 
     def needs(self) -> str:
         """What the model needs, in words."""
-        return (f"{self.modality} sessions (hand positions in {self.units}; streams: "
+        what = "camera tracks" if self.modality == "camera" else "tracker sessions"
+        return (f"{what} (hand positions in {self.units}; streams: "
                 f"{', '.join(self.streams)})")
 
     def check(self, session: Session, name: str) -> tuple[str, ...]:
