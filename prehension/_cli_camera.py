@@ -14,7 +14,6 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from datasets.errors import DatasetError
 from datasets.output import OutputPlan
 from prehension._cli_common import (
     Source,
@@ -29,6 +28,7 @@ from prehension._cli_common import (
     warn_outside,
     workers_option,
 )
+from prehension._cli_files import output_targets
 
 if TYPE_CHECKING:
     from prehension import pipeline
@@ -215,41 +215,13 @@ def _write_camera_session(video: Path, result: Any, labels: dict[str, str],
 
 def _outputs(videos: tuple[Path, ...], out: Path | None, suffixes: tuple[str, ...],
              option: str) -> list[Path | None]:
-    """Where each video's ``-o`` / ``--annotate`` output goes (the rule of ``import``):
-    OUT ending in one of ``suffixes`` is the one file, for one video; any other
-    OUT is a folder of ``<video stem><suffixes[0]>``.
-
-    Raises
-    ------
-    click.BadParameter
-        OUT names one file for several videos (exit code 2).
-    DatasetError
-        Two videos share a stem, so their outputs would share a name, or an
-        output would replace an input video.
-    """
+    """Where each video's ``-o`` / ``--annotate`` output goes: the rule of
+    ``import`` (:func:`prehension._cli_files.output_targets`), named after the
+    video's stem."""
     if out is None:
         return [None] * len(videos)
-    names_a_file = out.suffix.lower() in suffixes and not out.is_dir()
-    if names_a_file and len(videos) == 1:
-        return [out]
-    if names_a_file:
-        raise click.BadParameter(
-            f"{out}: several videos go into a folder of <video stem>{suffixes[0]} files; "
-            f"give a folder name (without {out.suffix})", param_hint=f"'{option}'")
-    targets: list[Path | None] = []
-    seen: dict[Path, Path] = {}
-    inputs = {video.resolve() for video in videos}
-    for video in videos:
-        target = out / f"{video.stem}{suffixes[0]}"
-        if target.resolve() in inputs:
-            raise DatasetError(f"{target}: is one of the input videos; expected an {option} "
-                               "folder other than the videos' own; nothing was written")
-        if target in seen:
-            raise DatasetError(f"{video}: same name as {seen[target]}; expected videos with "
-                               f"distinct names to write {target.name}")
-        seen[target] = video
-        targets.append(target)
-    return targets
+    return list(output_targets(out, [video.stem for video in videos], len(videos) == 1,
+                               videos, suffixes=suffixes, option=option))
 
 
 def _track_one(source: Source, job: _TrackJob) -> _Tracked:

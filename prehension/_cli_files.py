@@ -17,27 +17,30 @@ def source_name(path: Path) -> str:
 
 
 def output_targets(out: Path, names: Sequence[str], single: bool,
-                   sources: Sequence[object]) -> list[Path]:
-    """Where each input's MCAP file goes (``import``, ``segment -o``, ``classify -o``).
+                   sources: Sequence[object], *, suffixes: tuple[str, ...] = (".mcap",),
+                   option: str = "-o") -> list[Path]:
+    """Where each input's output file goes (``import``, ``segment -o``, ``classify -o``,
+    ``track -o`` and ``--annotate``).
 
-    OUT ending in ``.mcap`` is the one file to write, for one input
+    OUT ending in one of ``suffixes`` is the one file to write, for one input
     (``single``). Any other OUT is a folder (made if needed) holding
-    ``<name>.mcap`` for each input.
+    ``<name><suffixes[0]>`` for each input.
 
     Raises
     ------
     click.BadParameter
-        OUT ends in ``.mcap`` but there are several inputs (exit code 2).
+        OUT names one file but there are several inputs (exit code 2).
     DatasetError
         When two inputs have the same name (naming both sources).
     """
-    if single and out.suffix == ".mcap" and not out.is_dir():
+    names_a_file = out.suffix.lower() in suffixes and not out.is_dir()
+    if single and names_a_file:
         return [out]
-    if not single and out.suffix == ".mcap":
+    if names_a_file:
         raise click.BadParameter(
-            f"{out}: several sessions go into a folder of <source name>.mcap files; "
-            "give a folder name (without .mcap)", param_hint="'-o'")
-    targets = [out / f"{name}.mcap" for name in names]
+            f"{out}: several inputs go into a folder of <source name>{suffixes[0]} files; "
+            f"give a folder name (without {out.suffix})", param_hint=f"'{option}'")
+    targets = [out / f"{name}{suffixes[0]}" for name in names]
     seen: dict[Path, object] = {}
     for source, target in zip(sources, targets, strict=True):
         if target in seen:

@@ -122,6 +122,23 @@ def test_track_a_bad_object_or_skin_image_is_one_line(tmp_path: Path) -> None:
     assert_one_line_error(run("track", video, "--skin", junk), str(junk))
 
 
+def test_track_outputs_follow_the_rule_of_import(tmp_path: Path) -> None:
+    """-o and --annotate name their files as import does; they are checked before
+    any video is read (these "videos" are empty files)."""
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.mkdir()
+    b.mkdir()
+    for video in (a / "v.mp4", a / "w.mp4", b / "v.mp4"):
+        video.write_bytes(b"")
+    two = run("track", a / "v.mp4", a / "w.mp4", "-o", tmp_path / "t.mcap")
+    assert two.exit_code == 2 and "several inputs go into a folder" in two.output
+    assert_one_line_error(run("track", a / "v.mp4", b / "v.mp4", "-o", tmp_path / "out"),
+                          "same source name")
+    assert_one_line_error(run("track", a / "v.mp4", a / "w.mp4", "--annotate", a),
+                          "is an input of this run")
+    assert not (tmp_path / "out").exists() and not (tmp_path / "t.mcap").exists()
+
+
 @pytest.fixture(scope="module")
 def short_video(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, VideoTruth]:
     folder = tmp_path_factory.mktemp("video")
