@@ -203,6 +203,10 @@ def _plausible(corners: np.ndarray, template_area: float, config: SiftConfig) ->
     return bool(np.abs(cosines).max() <= config.max_corner_cos)
 
 
+#: Locators built by :meth:`ObjectLocator.from_image_file`, by file and config.
+_FROM_FILE: dict[tuple[str, int, int, SiftConfig], ObjectLocator] = {}
+
+
 class ObjectLocator:
     """Finds one planar-ish object, given by a template image, in frames.
 
@@ -276,6 +280,11 @@ class ObjectLocator:
                         config: SiftConfig = SiftConfig()) -> ObjectLocator:
         """A locator for the template stored in an image file.
 
+        The same unchanged file (path, size and modification time) gives the
+        same locator within a process: ``track`` checks the template before
+        the run and uses it in the run, and its keypoints at every template
+        size cost tens of milliseconds.
+
         Raises
         ------
         ImageReadError
@@ -284,8 +293,21 @@ class ObjectLocator:
             The image has too few keypoints.
         """
         file = Path(path)
+        try:
+            stat = file.stat()
+            key: tuple[str, int, int, SiftConfig] | None = (
+                os.path.realpath(file), stat.st_size, stat.st_mtime_ns, config)
+        except OSError:
+            key = None  # read_image names the problem
+        if key is not None and key in _FROM_FILE:
+            return _FROM_FILE[key]
         image = read_image(file, "an object template image (PNG, JPEG, ...)")
-        return cls(image, config, name=str(file))
+        locator = cls(image, config, name=str(file))
+        if key is not None:
+            if len(_FROM_FILE) >= 4:
+                _FROM_FILE.clear()
+            _FROM_FILE[key] = locator
+        return locator
 
     def locate(self, frame_bgr: np.ndarray,
                roi: tuple[int, int, int, int] | None = None) -> ObjectDetection | None:

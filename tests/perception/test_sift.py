@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import cv2
 import numpy as np
 import pytest
@@ -227,3 +229,16 @@ def test_fewer_inliers_are_needed_for_a_smaller_object():
     assert config.inliers_needed(300.0) == config.min_inliers
     assert config.inliers_needed(84.0) == 6 == config.inliers_needed(20.0)
     assert config.inliers_needed(120.0) < config.min_inliers
+
+
+def test_an_unchanged_template_file_is_read_once(tmp_path, cup):
+    # track checks the template before the run and uses it in the run
+    path = tmp_path / "cup.png"
+    cv2.imwrite(str(path), cup)
+    first = ObjectLocator.from_image_file(path)
+    assert ObjectLocator.from_image_file(path) is first
+    cv2.imwrite(str(path), cv2.flip(cup, 1))  # another picture in the same file
+    os.utime(path, ns=(path.stat().st_atime_ns, path.stat().st_mtime_ns + 10**9))
+    second = ObjectLocator.from_image_file(path)
+    assert second is not first
+    assert ObjectLocator.from_image_file(path, SiftConfig(ratio=0.7)) is not second
