@@ -331,7 +331,7 @@ class CamshiftTracker:
             frame_size = (prob.shape[1], prob.shape[0])
             around = centered(box_center(window), 3 * limits.mean_size, frame_size)
             found = distal_end(prob, union(box, around), limits, c.forearm, c.skin_threshold,
-                               c.min_blob_px)
+                               c.min_blob_px, window=box)
             if found is not None:
                 return found
             found = palm_center(prob, box, limits, c.skin_threshold, c.min_blob_px)

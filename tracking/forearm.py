@@ -114,7 +114,7 @@ def continues_beyond(prob: np.ndarray, box: Box, threshold: float) -> bool:
 
 def distal_end(
     prob: np.ndarray, region: Box, limits: HandLimits, config: ForearmConfig,
-    skin_threshold: int, min_blob_px: int,
+    skin_threshold: int, min_blob_px: int, window: Box | None = None,
 ) -> Candidate | None:
     """The hand at the free end of an elongated skin blob (hand + bare forearm).
 
@@ -135,6 +135,9 @@ def distal_end(
         Map value (0-255) from which a pixel counts as skin.
     min_blob_px : int
         Smallest blob (pixels) that can be a hand.
+    window : (x, y, w, h), px, optional
+        The CAMShift window: of the skin regions in ``region``, the blob is
+        the one holding most of the window (else the largest).
 
     Returns
     -------
@@ -151,6 +154,25 @@ def distal_end(
     count = cv2.countNonZero(skin)
     if count * step * step < min_blob_px:
         return None
+    # one blob: the (closed) skin region holding most of the window, else the
+    # largest; remnants of other things in the region (a box's edges, a speck
+    # of the mug) would tilt its axis
+    closed = cv2.morphologyEx((skin > 0).astype(np.uint8), cv2.MORPH_CLOSE,
+                              np.ones((3, 3), np.uint8))
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(closed, connectivity=8)
+    if n > 2:
+        votes = stats[:, cv2.CC_STAT_AREA].astype(np.int64)
+        if window is not None:
+            wx, wy, ww, wh = window
+            inner = labels[max(0, (wy - y) // step) : max(0, -(-(wy + wh - y) // step)),
+                           max(0, (wx - x) // step) : max(0, -(-(wx + ww - x) // step))]
+            if inner.size and inner.max() > 0:
+                votes = np.bincount(inner.ravel(), minlength=n)
+        votes[0] = 0
+        skin[labels != int(np.argmax(votes))] = 0
+        count = cv2.countNonZero(skin)
+        if count * step * step < min_blob_px:
+            return None
     # mean and covariance of the weighted pixels in one pass (sample units)
     m = cv2.moments(skin)
     mx, my = m["m10"] / m["m00"], m["m01"] / m["m00"]

@@ -188,3 +188,25 @@ def test_a_blob_two_pixels_wide_is_found_where_it_is() -> None:
     assert not obs.lost
     assert abs(obs.center[0] - 200.5) < 1.0
     assert abs(obs.center[1] - 329.5) < 1.0
+
+
+def test_the_distal_cut_keeps_to_the_blob_under_the_window() -> None:
+    # the hand on a bare forearm, and beside it the edges of a resting box
+    # that were not suppressed: they must not tilt the arm's axis
+    from tracking.forearm import ForearmConfig, distal_end
+
+    hand = np.array([330.0, 200.0])
+
+    def arm(prob: np.ndarray) -> None:
+        cv2.line(prob, (330, 230), (300, 479), 220, 44)
+
+    def box_edges(prob: np.ndarray) -> None:
+        cv2.rectangle(prob, (400, 150), (440, 260), 255, 3)
+
+    prob = blob_map(hand, extra=[arm, box_edges])
+    limits = KinematicConstraints.default().hand_limits(FACE, SIZE)
+    window = (300, 160, 60, 90)
+    region = (240, 100, 220, 260)
+    found = distal_end(prob, region, limits, ForearmConfig(), 64, 40, window=window)
+    assert found is not None
+    assert np.hypot(*(found.center - hand)) < 15, found.center
