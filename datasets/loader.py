@@ -171,6 +171,31 @@ def load_source(path: _Path) -> list[Session]:
                        f"expected {_EXPECTED}")
 
 
+def load_session(path: _Path, *, name: str | None = None) -> Session:
+    """The one session ``path`` holds (``plot``'s input, each source of ``import``).
+
+    Parameters
+    ----------
+    path : path-like
+        As :func:`load_source`.
+    name : str, optional
+        How the messages call the input (the path as the user gave it);
+        ``path`` when omitted.
+
+    Raises
+    ------
+    DatasetError
+        When ``path`` holds no session or several (a folder of sessions), and
+        as :func:`load_source`.
+    """
+    sessions = load_source(path)
+    if len(sessions) != 1:
+        raise DatasetError(f"{name or path}: expected one session (a .mcap file, a raw session "
+                           f"folder, a .traj file or a Liberty log), found {len(sessions)}; "
+                           "give one of its files")
+    return sessions[0]
+
+
 def _read_single_log(path: Path) -> Session:
     stream = read_liberty_ascii(path)
     roles = DEFAULT_ROLES.get(len(stream.stations), stream.stations)

@@ -12,7 +12,6 @@ from typing import TYPE_CHECKING
 
 import click
 
-from datasets.errors import DatasetError
 from datasets.output import OutputPlan
 from datasets.session import TARGETS
 from prehension._cli_common import (
@@ -59,7 +58,7 @@ def plot(session_path: Path, model_path: Path | None, out: Path, overwrite: bool
 
     SESSION is one .mcap file, raw session folder, .traj file or Liberty log.
     """
-    from datasets.loader import load_source
+    from datasets.loader import load_session
     from prehension import pipeline, plots
     from tasks.errors import TaskError
     from tasks.phases import segment_phases
@@ -68,11 +67,7 @@ def plot(session_path: Path, model_path: Path | None, out: Path, overwrite: bool
     plan = OutputPlan(overwrite=overwrite,
                       inputs=[session_path, *([model_path] if model_path else [])])
     plan.add(out)
-    sessions = load_source(session_path)
-    if len(sessions) != 1:
-        raise DatasetError(f"{session_path}: expected one session, found {len(sessions)}; "
-                           "give one of its files")
-    session = sessions[0]
+    session = load_session(session_path)
     model = pipeline.Model.load(model_path) if model_path is not None else None
     t, points = hand_trajectory(session)
     try:

@@ -20,7 +20,6 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from datasets.errors import DatasetError
 from datasets.output import OutputPlan
 from datasets.session import Session
 from prehension._cli_common import (
@@ -223,13 +222,9 @@ def import_(sources: tuple[str, ...], out: Path, labels: dict[str, str], overwri
 
 def _one_session(source: Source, _: None) -> Session:
     """The session of one source of ``import`` (a task: read in a worker)."""
-    from datasets.loader import load_source
+    from datasets.loader import load_session
 
-    sessions = load_source(source.path)
-    if len(sessions) != 1:
-        raise DatasetError(f"{source.name}: expected one session (a raw session folder or a "
-                           f"tracker log), found {len(sessions)}; give its files instead")
-    return sessions[0]
+    return load_session(source.path, name=source.name)
 
 
 # ------------------------------------------------------------------ inspect

@@ -11,7 +11,7 @@ from datasets.errors import DatasetError, LogParseError
 from datasets.fastrak import write_traj
 from datasets.folder import write_raw_folder
 from datasets.liberty import write_liberty_ascii
-from datasets.loader import VIDEO_SUFFIXES, find_inputs, load_sessions, load_source
+from datasets.loader import VIDEO_SUFFIXES, find_inputs, load_session, load_sessions, load_source
 from datasets.mcap_io import read_session_mcap, write_session_mcap
 from datasets.rotations import canonical_quaternion
 from datasets.session import Session, TrackerStream
@@ -193,3 +193,9 @@ def test_a_symlinked_sub_folder_counts_its_sessions_once(tmp_path: Path) -> None
     # each file once, under the first path that reaches it (sorted: again/ before real/)
     assert [p.relative_to(root).as_posix() for p in found] == ["again/a.mcap", "again/b.mcap"]
     assert len(load_sessions([root, root / "again" / "b.mcap"])) == 2
+
+
+def test_load_session_takes_one_session_or_names_the_input(mixed: Path) -> None:
+    assert load_session(mixed / "m1.mcap").name == "m1"
+    with pytest.raises(DatasetError, match=r"b_sub: expected one session \(a \.mcap file.*found 2"):
+        load_session(mixed / "b_sub", name="b_sub")
