@@ -85,6 +85,7 @@ class StateNeighbours:
         spread = x.std(axis=0)
         self.scale_ = np.where(spread > 1e-9, spread, 1.0)
         self.states_ = (x - self.mean_) / self.scale_
+        self._norms = np.einsum("ij,ij->i", self.states_, self.states_)
         self.class_states_ = np.bincount(self.labels_, minlength=len(self.classes_))
         return self
 
@@ -111,8 +112,9 @@ class StateNeighbours:
             return np.zeros((0, len(self.classes_)))
         ref = self.states_
         # |a - b|^2 = |a|^2 + |b|^2 - 2 a.b: one matrix product for every state
-        d2 = (np.einsum("ij,ij->i", z, z)[:, None] + np.einsum("ij,ij->i", ref, ref)[None, :]
-              - 2.0 * (z @ ref.T))
+        # (the training states' |b|^2 is kept from fit: a step in progress is
+        # one state, for which recomputing it cost as much as the product)
+        d2 = (np.einsum("ij,ij->i", z, z)[:, None] + self._norms[None, :] - 2.0 * (z @ ref.T))
         k = min(self.k, ref.shape[0])
         nearest = np.argpartition(d2, k - 1, axis=1)[:, :k]
         votes = self.labels_[nearest]
@@ -154,6 +156,7 @@ class StateNeighbours:
         model.labels_ = fields.array("labels", (m,), 0, len(model.classes_) - 1, integer=True)
         model.mean_ = fields.array("mean", (dims,))
         model.scale_ = fields.array("scale", (dims,), 0, low_open=True)
+        model._norms = np.einsum("ij,ij->i", model.states_, model.states_)
         model.class_states_ = np.bincount(model.labels_, minlength=len(model.classes_))
         if np.any(model.class_states_ == 0):
             fields.fail("labels", "at least one state of every class", model.labels_.tolist())
