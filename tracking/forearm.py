@@ -19,6 +19,9 @@ import numpy as np
 
 from perception.constraints import Box, HandLimits, clip_box
 
+_CLOSE_3 = np.ones((3, 3), np.uint8)
+_CLOSE_5 = np.ones((5, 5), np.uint8)
+
 
 @dataclass(frozen=True)
 class ForearmConfig:
@@ -157,17 +160,20 @@ def distal_end(
     # one blob: the (closed) skin region holding most of the window, else the
     # largest; remnants of other things in the region (a box's edges, a speck
     # of the mug) would tilt its axis
-    closed = cv2.morphologyEx((skin > 0).astype(np.uint8), cv2.MORPH_CLOSE,
-                              np.ones((3, 3), np.uint8))
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(closed, connectivity=8)
+    binary = cv2.threshold(patch, skin_threshold - 1, 1, cv2.THRESH_BINARY)[1]
+    closed = cv2.morphologyEx(binary, cv2.MORPH_CLOSE, _CLOSE_3)
+    # without stats: OpenCV's statistics pass costs 3x the labelling itself
+    n, labels = cv2.connectedComponents(closed, connectivity=8)
     if n > 2:
-        votes = stats[:, cv2.CC_STAT_AREA].astype(np.int64)
+        votes = None
         if window is not None:
             wx, wy, ww, wh = window
             inner = labels[max(0, (wy - y) // step) : max(0, -(-(wy + wh - y) // step)),
                            max(0, (wx - x) // step) : max(0, -(-(wx + ww - x) // step))]
             if inner.size and inner.max() > 0:
                 votes = np.bincount(inner.ravel(), minlength=n)
+        if votes is None:  # the areas
+            votes = np.bincount(labels.ravel(), minlength=n)
         votes[0] = 0
         skin[labels != int(np.argmax(votes))] = 0
         count = cv2.countNonZero(skin)
@@ -213,13 +219,15 @@ def distal_end(
     keep = along >= high - hand_length if low_is_arm else along <= low + hand_length
     if keep.sum() * step * step < min_blob_px:
         return None
-    weights = skin[ys, xs].astype(np.float64)
-    points = np.column_stack([xs * step + x, ys * step + y]).astype(np.float64)
-    center = weights[keep] @ points[keep] / weights[keep].sum()
-    x0, y0 = points[keep].min(axis=0)
-    x1, y1 = points[keep].max(axis=0)
-    box = (int(x0), int(y0), int(x1 - x0) + step, int(y1 - y0) + step)
-    return Candidate(center, box, float(weights[keep].sum()) * step * step)
+    # per axis: a reduction over an (n, 2) array's rows costs several times more
+    kx, ky = xs[keep], ys[keep]
+    weights = skin[ky, kx].astype(np.float64)
+    mass = float(weights.sum())
+    center = np.array([weights @ (kx * step + x), weights @ (ky * step + y)]) / mass
+    x0, y0 = int(kx.min()) * step + x, int(ky.min()) * step + y
+    x1, y1 = int(kx.max()) * step + x, int(ky.max()) * step + y
+    box = (x0, y0, x1 - x0 + step, y1 - y0 + step)
+    return Candidate(center, box, mass * step * step)
 
 
 def palm_center(
@@ -240,21 +248,26 @@ def palm_center(
     # the skin map of a textured hand is speckled: close the holes first, and
     # give it a zero border (the region's edge is not skin going on)
     closed = np.zeros((skin.shape[0] + 2, skin.shape[1] + 2), np.uint8)
-    closed[1:-1, 1:-1] = cv2.morphologyEx(skin, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
+    closed[1:-1, 1:-1] = cv2.morphologyEx(skin, cv2.MORPH_CLOSE, _CLOSE_5)
     dist = cv2.distanceTransform(closed, cv2.DIST_L2, 3)[1:-1, 1:-1]
     _, radius, _, (px, py) = cv2.minMaxLoc(dist)
     if radius < 2 or 2 * radius > float(limits.mean_size.min()):
         return None  # no skin, or wider than a hand: not a palm
     reach = 0.5 * float(limits.mean_size.max())
-    ys, xs = np.nonzero(patch >= skin_threshold)
-    near = (xs - px) ** 2 + (ys - py) ** 2 <= reach * reach
-    if near.sum() < min_blob_px:
+    # the skin pixels within reach of the palm, from the square around it only
+    r = int(math.ceil(reach))
+    sx, sy = max(0, px - r), max(0, py - r)
+    found = cv2.findNonZero(skin[sy : py + r + 1, sx : px + r + 1])
+    if found is None:
         return None
-    weights = patch[ys[near], xs[near]].astype(np.float64)
-    points = np.column_stack([xs[near] + x, ys[near] + y]).astype(np.float64)
-    center = weights @ points / weights.sum()
-    x0, y0 = points.min(axis=0)
-    x1, y1 = points.max(axis=0)
+    xs, ys = found[:, 0, 0] + sx, found[:, 0, 1] + sy
+    near = (xs - px) ** 2 + (ys - py) ** 2 <= reach * reach
+    xs, ys = xs[near], ys[near]
+    if len(xs) < min_blob_px:
+        return None
+    weights = patch[ys, xs].astype(np.float64)
+    center = np.array([weights @ (xs + x), weights @ (ys + y)]) / weights.sum()
+    x0, y0, x1, y1 = int(xs.min()) + x, int(ys.min()) + y, int(xs.max()) + x, int(ys.max()) + y
     size = np.minimum([x1 - x0 + 1, y1 - y0 + 1], limits.max_size)
     box = clip_box((center[0] - size[0] / 2, center[1] - size[1] / 2, size[0], size[1]),
                    (prob.shape[1], prob.shape[0]))
