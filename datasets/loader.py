@@ -35,7 +35,6 @@ from datasets.errors import DatasetError
 from datasets.fastrak import read_traj
 from datasets.folder import is_raw_folder, read_raw_folder
 from datasets.liberty import DEFAULT_FIELDS, DEFAULT_RATE_HZ, read_liberty_ascii
-from datasets.mcap_io import read_session_mcap
 from datasets.recording_time import dated_by_file
 from datasets.session import Session, TrackerStream
 
@@ -157,6 +156,10 @@ def load_source(path: _Path) -> list[Session]:
         return [read_raw_folder(source)]
     suffix = source.suffix.lower()
     if suffix == ".mcap":
+        # the mcap library only when an MCAP is read: `track` needs the
+        # loader's file finding, not its readers (30 ms of its start-up)
+        from datasets.mcap_io import read_session_mcap
+
         return [read_session_mcap(source)]
     if suffix == ".traj":
         return [dated_by_file(read_traj(source), source)]
