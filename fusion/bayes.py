@@ -56,6 +56,43 @@ def logsumexp(values: np.ndarray, axis: int = -1) -> np.ndarray:
     return np.asarray(np.squeeze(total + peak, axis=axis))
 
 
+def shrink_by_sample(posteriors: np.ndarray, sessions_per_class: int) -> np.ndarray:
+    """Posteriors shrunk toward the uniform prior by the size of the training set.
+
+    Laplace's rule of succession with one pseudo-session per class: a model
+    that learned from ``n`` sessions of each of ``K`` classes reports
+
+        p'(c) = (n p(c) + 1) / (n + K),
+
+    the posterior it would give were every class seen once more with no
+    evidence either way. It can claim at most ``(n + 1) / (n + K)``: 2/3 from
+    one session per class of two, 0.9 from 8, 0.99 from 98, so a posterior of
+    0.998 from a handful of training sessions (a subject unlike the few seen)
+    is reported as what so few sessions can support. The map is increasing
+    and the same for every class, so the most probable class - the label,
+    hence every accuracy - never changes; the confidence, whether it reaches
+    the decision threshold, and when, do.
+
+    Parameters
+    ----------
+    posteriors : ndarray, shape (..., n_classes)
+        Probabilities summing to 1 along the last axis.
+    sessions_per_class : int
+        ``n``: the training sessions of the least represented class (>= 1).
+
+    Returns
+    -------
+    ndarray
+        Same shape, still summing to 1 along the last axis.
+    """
+    if sessions_per_class < 1:
+        raise FusionError(f"sessions_per_class: expected an integer >= 1, got "
+                          f"{sessions_per_class}")
+    p = np.asarray(posteriors, dtype=np.float64)
+    n, k = float(sessions_per_class), p.shape[-1]
+    return (n * p + 1.0) / (n + k)
+
+
 def decision_step(history: np.ndarray, threshold: float = DEFAULT_THRESHOLD) -> int | None:
     """First step from which the decision never changes and stays above threshold.
 

@@ -33,7 +33,7 @@ import numpy as np
 
 from datasets.fields import Fields
 from fusion._calibration import CALIBRATION_SCORES, fit_evidence_weights
-from fusion.bayes import DEFAULT_MIN_PROBABILITY, RecursiveBayes, decision_step
+from fusion.bayes import DEFAULT_MIN_PROBABILITY, RecursiveBayes, decision_step, shrink_by_sample
 from fusion.entropy import entropy_weights, fuse
 from fusion.errors import FusionError, ModelMismatchError, NotFittedError
 from fusion.kernel import KernelSequenceModel
@@ -129,6 +129,12 @@ class RecogniserConfig:
         product of many correlated families.
     calibration_score : str, default "log"
         ``log`` (log loss) or ``brier`` (see :func:`fusion._calibration.fit_evidence_weights`).
+    shrink : bool, default True
+        Report every posterior shrunk toward the uniform prior by the number
+        of training sessions per class (:func:`fusion.bayes.shrink_by_sample`,
+        Laplace's rule of succession): a model trained on few sessions (16
+        videos of 4 subjects) cannot report 0.998 for a subject unlike them.
+        The label never changes; the papers' configuration does not shrink.
     """
 
     method: str = "default"
@@ -145,13 +151,15 @@ class RecogniserConfig:
     selection_margin: float = 0.05
     calibrate: bool = True
     calibration_score: str = "log"
+    shrink: bool = True
 
 
 def paper_config() -> RecogniserConfig:
     """The papers' choices (``--method paper``)."""
     return RecogniserConfig(method="paper", families=PAPER_FAMILIES, update="dominant",
                             kernel=False, neighbours=False, fusion="entropy", select_models=False,
-                            calibrate=False, min_probability=DEFAULT_MIN_PROBABILITY)
+                            calibrate=False, min_probability=DEFAULT_MIN_PROBABILITY,
+                            shrink=False)
 
 
 def _pad(values: Sequence[np.ndarray], n_steps: int, hold_last: bool) -> np.ndarray:
@@ -204,6 +212,8 @@ class TaskRecogniser:
     evidence_weights_ : dict of str to float
         The exponent of each used model's likelihood in the product, fitted
         on the held-out trials (all 1 without ``config.calibrate``).
+    class_counts_ : dict of str to int
+        Training trials of each class (``config.shrink`` reads the smallest).
     """
 
     def __init__(self, target: str, config: RecogniserConfig = RecogniserConfig()) -> None:
@@ -252,6 +262,7 @@ class TaskRecogniser:
             raise FusionError(f"prefixes: expected one list per trial ({len(trials)}), "
                               f"got {len(cuts)}")
         self._fit_models(trials, names, subjects, cuts)
+        self.class_counts_ = {c: names.count(c) for c in self.classes_}
         self.weights_, self.validation_accuracy_ = self._validation(trials, names, subjects,
                                                                     cuts)
         self.used_ = self._select()
@@ -439,6 +450,10 @@ class TaskRecogniser:
             history = np.stack([
                 fuse({m: per_model[m][i] for m in weights}, weights) for i in range(k)
             ])
+        if self.config.shrink:
+            history = shrink_by_sample(history, min(self.class_counts_.values()))
+            per_model = {m: shrink_by_sample(h, min(self.class_counts_.values()))
+                         for m, h in per_model.items()}
         final = history[-1]
         best = int(np.argmax(final))
         complete = trial.is_complete
@@ -479,6 +494,7 @@ class TaskRecogniser:
             "majority_rate": self.majority_rate_,
             "used": list(self.used_),
             "evidence_weights": self.evidence_weights_,
+            "class_counts": self.class_counts_,
         }
 
     @classmethod
@@ -547,6 +563,9 @@ class TaskRecogniser:
         model.majority_rate_ = fields.number("majority_rate", 0, 1, low_open=True)
         model.used_ = fields.names("used", 1, names)
         model.evidence_weights_ = fields.numbers("evidence_weights", model.used_, 0)
+        counts = fields.sub("class_counts")
+        fields.same("class_counts", sorted(counts.keys()), sorted(classes), "one count per class:")
+        model.class_counts_ = {c: counts.integer(c, 1) for c in classes}
         return model
 
 
@@ -568,6 +587,7 @@ def _config_from_fields(fields: Fields, n_classes: int) -> RecogniserConfig:
         selection_margin=fields.number("selection_margin", 0, 1),
         calibrate=fields.flag("calibrate"),
         calibration_score=fields.text("calibration_score", CALIBRATION_SCORES),
+        shrink=fields.flag("shrink"),
     )
 
 

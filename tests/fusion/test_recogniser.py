@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from datasets.synthetic import simulate_dataset
-from fusion.bayes import RecursiveBayes
+from fusion.bayes import RecursiveBayes, shrink_by_sample
 from fusion.errors import FusionError, NotFittedError
 from fusion.recogniser import (
     RecogniserConfig,
@@ -144,7 +144,9 @@ def test_joint_fusion_adds_the_used_models_evidence(
         parts = [model.evidence_weights_[m] * ll for m in model.used_
                  if (ll := per_model[m][i]) is not None]
         bayes.update(np.sum(parts, axis=0))
-    np.testing.assert_allclose(r.history, np.stack(bayes.history), atol=1e-12)
+    # reported shrunk by the training set's size (fusion.bayes.shrink_by_sample)
+    expected = shrink_by_sample(np.stack(bayes.history), min(model.class_counts_.values()))
+    np.testing.assert_allclose(r.history, expected, atol=1e-12)
     assert set(model.used_) < set(model.model_names())  # the selection dropped some
     assert set(model.evidence_weights_) == set(model.used_)
     assert all(0.0 <= w <= 1.0 for w in model.evidence_weights_.values())
@@ -161,6 +163,26 @@ def test_calibration_makes_held_out_posteriors_less_extreme(
     first_raw = [abs(raw.classify(f).history[0][0] - 0.5) for f in split.test]
     first_cal = [abs(model.classify(f).history[0][0] - 0.5) for f in split.test]
     assert np.mean(first_cal) < np.mean(first_raw)
+
+
+def test_small_training_sets_cap_the_confidence_but_never_change_the_label(
+    split: Split, fitted: dict[str, TaskRecogniser]
+) -> None:
+    model = fitted["grasp"]
+    n, k = min(model.class_counts_.values()), len(model.classes_)
+    assert n == 16  # 4 training subjects, 4 sessions of each grasp each
+    stored = model.to_dict()
+    unshrunk = TaskRecogniser.from_dict({**stored, "config": {**stored["config"], "shrink": False}})
+    for features in split.test:
+        r, raw = model.classify(features), unshrunk.classify(features)
+        assert r.label == raw.label
+        assert r.confidence <= (n + 1) / (n + k) + 1e-12
+        np.testing.assert_allclose(r.history, (n * raw.history + 1) / (n + k), atol=1e-12)
+        np.testing.assert_allclose(r.history.sum(axis=1), 1.0)
+    # one session per class of two can never reach the 0.7 decision threshold
+    assert shrink_by_sample(np.array([1.0, 0.0]), 1).max() == pytest.approx(2 / 3)
+    with pytest.raises(FusionError, match="sessions_per_class"):
+        shrink_by_sample(np.array([0.5, 0.5]), 0)
 
 
 @pytest.fixture(scope="module")
