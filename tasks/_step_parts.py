@@ -227,7 +227,8 @@ def motion_state(
     out[:, col["aperture"]] = aperture
     tracker = session.tracker
     if tracker is not None and tracker.has("object"):
-        rel = tracker.position("object") - tracker.position("object")[0]
+        # (the first n samples: ``t`` may be a prefix of the session's)
+        rel = tracker.position("object")[:n] - tracker.position("object")[0]
         out[:, col["object_rise"]] = rel[:, 2]
         out[:, col["object_travel"]] = np.linalg.norm(rel[:, :2], axis=1)
     return out

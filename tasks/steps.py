@@ -54,7 +54,7 @@ Step layouts (:class:`StepConfig` ``steps``):
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -363,6 +363,10 @@ def extract_steps(
 #: never given; 12-20 prefixes of a simulated 3-5 s trial).
 PREFIX_EVERY_S = 0.25
 
+#: A cut at time t keeps the samples at or before ``t + _CUT_EPS``
+#: (:meth:`datasets.session.Session.until`).
+_CUT_EPS = 1e-12
+
 
 def extract_prefixes(
     session: Session,
@@ -378,17 +382,45 @@ def extract_prefixes(
     learned from partial trials (a period in progress is read like a complete
     one); the other layouts give an empty list, as do prefixes too short to cut
     into steps.
+
+    Each prefix is what :func:`extract_steps` gives for ``session.until(cut)``.
+    With force or an object sensor, the per-sample evidence is read once for the
+    whole session (:class:`_Reading`) and only the phases found so far, the
+    filtered positions near the cut and what depends on them are read for each
+    cut; the wrist-only and camera phase rules name phases from the whole
+    recording seen (a lone event is a ``contact`` until a second one is seen),
+    so their prefixes are cut and read one by one.
     """
     if resolve_layout(session, config) != "phases":
         return []
-    t = hand_trajectory(session)[0]
-    out = []
-    for cut in np.arange(t[0] + every_s, t[-1], every_s):
-        try:
-            out.append(extract_steps(session.until(float(cut)), config, grasp_model=grasp_model))
-        except TrajectoryTooShort:
-            continue
-    return out
+    t, raw = hand_trajectory(session)
+    cuts = [float(c) for c in np.arange(t[0] + every_s, t[-1], every_s)]
+    tracker = session.tracker
+    has_force = session.tactile is not None and session.tactile.samples > 0
+    if tracker is None or not (has_force or tracker.has("object")):
+        out = []
+        for cut in cuts:
+            try:
+                out.append(extract_steps(session.until(cut), config, grasp_model=grasp_model))
+            except TrajectoryTooShort:
+                continue
+        return out
+    fewest = max(MIN_SAMPLES, 2 * config.filter_half_width + 3)
+    if len(t) < fewest:
+        return []
+    reading = _Reading(session, config, grasp_model, t, raw, "phases")
+    # the phase rules read the tracker and the total force only
+    tactile = session.tactile
+    seen = replace(session, glove=None, tactile=None if tactile is None else replace(
+        tactile, pressure_kpa=tactile.pressure_kpa[:, :0]))
+    steps = []
+    for cut in cuts:
+        n = int(np.searchsorted(t, cut + _CUT_EPS, side="right"))
+        if n >= fewest:
+            phases, events = _phases_and_events(seen.until(cut), "phases", t[:n],
+                                                reading.points[:n])
+            steps.append(reading.phase_steps(n, phases, events))
+    return steps
 
 
 def _per_sample_families(
@@ -417,17 +449,16 @@ def _per_sample_families(
 
 
 def _grasp_counts(
-    session: Session, grasp_model: GraspTypeModel | None, t: np.ndarray, b: np.ndarray,
+    types: np.ndarray, glove_t: np.ndarray, n_types: int, t: np.ndarray, b: np.ndarray,
     paired: bool,
-) -> np.ndarray | None:
-    if grasp_model is None or session.glove is None:
-        return None
-    types = grasp_model.predict(session.glove.raw)
-    gb = np.searchsorted(session.glove.t, t[np.minimum(b, len(t) - 1)], side="left")
+) -> np.ndarray:
+    """Glove grasp types (one per glove frame at ``glove_t``) counted per step ``b``
+    of the hand samples at ``t``."""
+    gb = np.searchsorted(glove_t, t[np.minimum(b, len(t) - 1)], side="left")
     if not paired and len(b):
         # the last boundary is the end of what was seen: every glove frame up to it
         gb[-1] = len(types) if b[-1] >= len(t) else gb[-1]
-    return _parts.per_step(types, len(grasp_model.prototypes_), gb, paired)
+    return _parts.per_step(types, n_types, gb, paired)
 
 
 def _event_counts(events: list, t_end: np.ndarray, k: int) -> np.ndarray:
@@ -457,9 +488,10 @@ def _online_steps(
         # slopes (001 eq. 2-5) do not change under uniform scaling: no extent needed
         counts["curvature_2d"] = _parts.per_step(curvature_2d(kin.smoothed), len(CURVATURE_2D),
                                                  b, False)
-    grasp = _grasp_counts(session, grasp_model, t, b, False)
-    if grasp is not None:
-        counts["grasp_type"] = grasp
+    if grasp_model is not None and session.glove is not None:
+        counts["grasp_type"] = _grasp_counts(grasp_model.predict(session.glove.raw),
+                                             session.glove.t, len(grasp_model.prototypes_), t,
+                                             b, False)
     if session.tracker is not None:
         events = [("stop", float(t[i]), kin.smoothed[i]) for i in kin.stops]
         stops = kin.stops
@@ -483,73 +515,131 @@ def _offline_steps(
 ) -> StepFeatures:
     """The ``slices`` layout (boundaries from the whole recording's extent) and the
     ``phases`` layout (the phases found so far, the last one in progress)."""
-    if len(t) < 2 * config.filter_half_width + 3:
-        raise TrajectoryTooShort(
-            f"{session.name}: hand trajectory", 2 * config.filter_half_width + 3, len(t),
-            f"to filter and slice (the {layout} layout; the default period layout needs "
-            f"{MIN_SAMPLES})",
-        )
-    points = mean_filter(raw, config.filter_half_width)
-    phases: list = []
-    events: list[tuple[str, float, np.ndarray]] = []
+    reading = _Reading(session, config, grasp_model, t, raw, layout)
+    phases, events = _phases_and_events(session, layout, t, reading.points)
+    if layout == "phases":
+        return reading.phase_steps(len(t), phases, events)
+    names, b, t_end = _parts.boundaries(layout, t, reading.points, phases, config.n_steps)
+    t_end = np.asarray(t_end, dtype=float)
+    counts = reading.counts(len(t), b, False, events, t_end)
+    return StepFeatures(layout, tuple(names), t_end, counts,
+                        reading.descriptors(len(t), b, False, events), tuple(events))
+
+
+def _phases_and_events(
+    session: Session, layout: str, t: np.ndarray, points: np.ndarray
+) -> tuple[list, list]:
+    """The phases and events :func:`tasks.phases.segment_phases` finds in ``session``
+    (seen before any contact: the reach in progress); a camera track's grasp."""
     if session.tracker is not None:
         try:
             seg = segment_phases(session)
         except NoContact:
             # seen before the first contact: the reach is in progress
-            phases = [Phase("reach", float(t[0]), float(t[-1]))]
+            return [Phase("reach", float(t[0]), float(t[-1]))], []
         except TaskError:
             # only the phase layout needs the phases; slices just have no events
             if layout == "phases":
                 raise
+            return [], []
+        return list(seg.phases), [(e.name, e.t, np.asarray(e.position, dtype=float))
+                                  for e in seg.events if e.position is not None]
+    if session.camera is not None:
+        return [], _parts.camera_events(session, t, points)
+    return [], []
+
+
+class _Reading:
+    """What the offline layouts read from every sample of a recording, read once;
+    :meth:`phase_steps` then gives the steps of the recording seen up to any of its
+    samples (:func:`extract_prefixes`).
+
+    Per-sample evidence that depends on the past only (orientation, glove grasp
+    types, the object's curvature, palm verticality, grip aperture) is the same
+    for a prefix as for the whole; what the smoothing's edge or the extent seen so
+    far changes (positions, velocities, the hand's curvature) is read again for
+    each prefix.
+    """
+
+    def __init__(self, session: Session, config: StepConfig,
+                 grasp_model: GraspTypeModel | None, t: np.ndarray, raw: np.ndarray,
+                 layout: str) -> None:
+        if len(t) < 2 * config.filter_half_width + 3:
+            raise TrajectoryTooShort(
+                f"{session.name}: hand trajectory", 2 * config.filter_half_width + 3, len(t),
+                f"to filter and slice (the {layout} layout; the default period layout needs "
+                f"{MIN_SAMPLES})",
+            )
+        self.session, self.config, self.t, self.raw = session, config, t, raw
+        self.points = mean_filter(raw, config.filter_half_width)
+        self.labels, self.normal_z, self.aperture = _per_sample_families(session, config, t)
+        tracker = session.tracker
+        self.object_labels = (object_curvature(tracker.position("object"))
+                              if tracker is not None and tracker.has("object") else None)
+        self.grasp_types = (grasp_model.predict(session.glove.raw)
+                            if grasp_model is not None and session.glove is not None else None)
+        self.n_grasp_types = 0 if grasp_model is None else len(grasp_model.prototypes_)
+
+    def _points(self, n: int) -> np.ndarray:
+        """The filtered positions of the first ``n`` samples (the filter's edge is at n)."""
+        if n == len(self.t):
+            return self.points
+        return mean_filter(self.raw[:n], self.config.filter_half_width)
+
+    def counts(self, n: int, b: np.ndarray, paired: bool, events: list, t_end: np.ndarray
+               ) -> dict[str, np.ndarray]:
+        """The feature counts of the steps ``b`` (ending at ``t_end``) of the first
+        ``n`` samples."""
+        t, points, config = self.t[:n], self._points(n), self.config
+        counts = {f: _parts.per_step(v[:n], k, b, paired) for f, (v, k) in self.labels.items()}
+        center = _parts.curvature_center(self.session, points, events)
+        offset, scale = rescale_transform(points, config.rescale)
+        scaled = (points - offset) * scale
+        if points.shape[1] == 3:
+            curv = curvature_3d(scaled, (center - offset) * scale, config.curvature_tolerance)
+            counts["curvature"] = _parts.per_step(curv, len(CURVATURE_3D), b, paired)
         else:
-            phases = list(seg.phases)
-            events = [(e.name, e.t, np.asarray(e.position, dtype=float)) for e in seg.events
-                      if e.position is not None]
-    elif session.camera is not None:
-        events = _parts.camera_events(session, t, points)
-    paired = layout == "phases"
-    if paired:
+            counts["curvature_2d"] = _parts.per_step(curvature_2d(scaled), len(CURVATURE_2D), b,
+                                                     paired)
+        if self.object_labels is not None:
+            counts["object_curvature"] = _parts.per_step(self.object_labels[: n - 1],
+                                                         len(CURVATURE_3D), b, paired)
+        if self.grasp_types is not None:
+            glove = self.session.glove
+            assert glove is not None
+            # (the whole glove: only the step in progress would differ, and it is not counted)
+            counts["grasp_type"] = _grasp_counts(self.grasp_types, glove.t, self.n_grasp_types,
+                                                 t, b, paired)
+        counts["events"] = _event_counts(events, t_end, len(t_end))
+        approach = _parts.camera_approach_counts(self.session, t, t_end)
+        if approach is not None:
+            counts["approach"] = approach
+        return counts
+
+    def descriptors(self, n: int, b: np.ndarray, paired: bool, events: list) -> np.ndarray:
+        """The state of the motion at the end of each step ``b`` of the first ``n`` samples."""
+        t, points = self.t[:n], self._points(n)
+        stops = np.searchsorted(t, [e[1] for e in events]).astype(np.int64)
+        velocity = np.gradient(points, t, axis=0)
+        state = _parts.motion_state(self.session, t, points, velocity, stops,
+                                    self.normal_z[:n], self.aperture[:n])
+        ends = np.clip(_parts.step_ranges(b, paired)[:, 1] - 1, 0, n - 1)
+        return state[ends]
+
+    def phase_steps(self, n: int, phases: list, events: list) -> StepFeatures:
+        """The ``phases`` layout of the first ``n`` samples, given the phases and
+        events found in them."""
+        t, config = self.t[:n], self.config
         phases, events = _confirmed(phases, events, float(t[-1]), config.confirm_s)
-        names, b, t_end = _parts.boundaries(layout, t, points, phases[:-1], config.n_steps)
+        names, b, t_end = _parts.boundaries("phases", t, self._points(n), phases[:-1],
+                                            config.n_steps)
         # the phase in progress: from its start to the last sample
         names.append(phases[-1].name)
-        b = np.append(b, [np.searchsorted(t, phases[-1].start, side="left"), len(t)])
+        b = np.append(b, [np.searchsorted(t, phases[-1].start, side="left"), n])
         t_end = np.append(t_end, t[-1])
-    else:
-        names, b, t_end = _parts.boundaries(layout, t, points, phases, config.n_steps)
-    if not names:
-        raise TrajectoryTooShort(f"{session.name}: trial", 1, 0, "complete steps")
-    ranges = _parts.step_ranges(b, paired)
-    center = _parts.curvature_center(session, points, events)
-    offset, scale = rescale_transform(points, config.rescale)
-    scaled = (points - offset) * scale
-    labels, normal_z, aperture = _per_sample_families(session, config, t)
-    counts = {f: _parts.per_step(v, n, b, paired) for f, (v, n) in labels.items()}
-    if points.shape[1] == 3:
-        curv = curvature_3d(scaled, (center - offset) * scale, config.curvature_tolerance)
-        counts["curvature"] = _parts.per_step(curv, len(CURVATURE_3D), b, paired)
-    else:
-        counts["curvature_2d"] = _parts.per_step(curvature_2d(scaled), len(CURVATURE_2D), b,
-                                                 paired)
-    tracker = session.tracker
-    if tracker is not None and tracker.has("object"):
-        obj = object_curvature(tracker.position("object"))
-        counts["object_curvature"] = _parts.per_step(obj, len(CURVATURE_3D), b, paired)
-    grasp = _grasp_counts(session, grasp_model, t, b, paired)
-    if grasp is not None:
-        counts["grasp_type"] = grasp
-    counts["events"] = _event_counts(events, np.asarray(t_end, dtype=float), len(names))
-    approach = _parts.camera_approach_counts(session, t, np.asarray(t_end, dtype=float))
-    if approach is not None:
-        counts["approach"] = approach
-    stops = np.searchsorted(t, [e[1] for e in events]).astype(np.int64)
-    velocity = np.gradient(points, t, axis=0)
-    state = _parts.motion_state(session, t, points, velocity, stops, normal_z, aperture)
-    ends = np.clip(ranges[:, 1] - 1, 0, len(t) - 1)
-    descriptors = state[ends]
-    if paired:
-        durations = np.array([max(0.0, t[min(hi, len(t) - 1)] - t[min(lo, len(t) - 1)])
+        counts = self.counts(n, b, True, events, t_end)
+        ranges = _parts.step_ranges(b, True)
+        durations = np.array([max(0.0, t[min(hi, n - 1)] - t[min(lo, n - 1)])
                               for lo, hi in ranges])
         present = ranges[:, 1] > ranges[:, 0]
         bins = np.where(present, 1 + np.searchsorted(DURATION_EDGES_S, durations), 0)
@@ -559,10 +649,9 @@ def _offline_steps(
         for family in counts.values():
             family[-1] = 0  # the phase in progress: its length and counts are not known yet
         complete = np.arange(len(names)) < len(names) - 1
-        return StepFeatures(layout, tuple(names), np.asarray(t_end, dtype=float), counts,
-                            descriptors, tuple(events), complete, open_ended=True)
-    return StepFeatures(layout, tuple(names), np.asarray(t_end, dtype=float), counts,
-                        descriptors, tuple(events))
+        return StepFeatures("phases", tuple(names), t_end, counts,
+                            self.descriptors(n, b, True, events), tuple(events), complete,
+                            open_ended=True)
 
 
 def _confirmed(

@@ -11,7 +11,10 @@ from tasks.errors import TaskError, TrajectoryTooShort
 from tasks.steps import (
     CANONICAL_PHASES,
     N_DESCRIPTORS,
+    PREFIX_EVERY_S,
     StepConfig,
+    StepFeatures,
+    extract_prefixes,
     extract_steps,
     family_sizes,
     hand_trajectory,
@@ -186,6 +189,31 @@ def test_complete_phases_of_a_cut_session_are_the_whole_sessions(
             for family in ("duration", "events"):
                 np.testing.assert_array_equal(part.counts[family][:k],
                                               whole.counts[family][:k], err_msg=family)
+
+
+def _assert_same_steps(a: StepFeatures, b: StepFeatures) -> None:
+    assert (a.layout, a.names, a.open_ended) == (b.layout, b.names, b.open_ended)
+    np.testing.assert_array_equal(a.t_end, b.t_end)
+    np.testing.assert_array_equal(a.descriptors, b.descriptors)
+    np.testing.assert_array_equal(a.is_complete, b.is_complete)
+    assert list(a.counts) == list(b.counts)
+    for family in a.counts:
+        np.testing.assert_array_equal(a.counts[family], b.counts[family], err_msg=family)
+    assert [(n, t) for n, t, _ in a.events] == [(n, t) for n, t, _ in b.events]
+
+
+def test_training_prefixes_are_the_session_cut_every_quarter_second(
+    sessions: list[Session],
+) -> None:
+    """extract_prefixes reads the per-sample evidence once; what it gives must be
+    exactly what extract_steps gives for the session cut at each 0.25 s."""
+    for session in sessions[:2]:
+        t = session.tracker.t  # type: ignore[union-attr]
+        cuts = np.arange(t[0] + PREFIX_EVERY_S, t[-1], PREFIX_EVERY_S)
+        prefixes = extract_prefixes(session)
+        assert len(prefixes) == len(cuts)
+        for cut, steps in zip(cuts, prefixes, strict=True):
+            _assert_same_steps(steps, extract_steps(session.until(float(cut))))
 
 
 def test_prefix_method_keeps_the_events_seen_so_far(sessions: list[Session]) -> None:
