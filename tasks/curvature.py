@@ -20,10 +20,10 @@ one length scale: the pan as its tangential displacement ``r_mid * theta``
 (``r_mid`` the mean radius of the step). A component counts as ~0 when its
 magnitude is at most ``tolerance`` times the step's length, so the rule is
 scale free (a trajectory rescaled to size 1 gets the same labels). A step
-shorter than ``still_fraction`` times the trajectory's median step is no
-movement ("none", 000 §IV.B last paragraph). The radial change ``r`` does
-not select a class: 000 drops *closer* / *further*, so a purely radial step
-(both h and the pan ~0) is "none" too.
+shorter than ``still_fraction`` times the trajectory's median step (or a
+given reference length) is no movement ("none", 000 §IV.B last paragraph).
+The radial change ``r`` does not select a class: 000 drops *closer* /
+*further*, so a purely radial step (both h and the pan ~0) is "none" too.
 
 Eq. 12 labels ``theta > 0`` as *right* while the text of §IV.B calls an
 increasing angle *left*; the equation is followed here.
@@ -145,6 +145,7 @@ def curvature_3d(
     tolerance: float = DEFAULT_TOLERANCE,
     still_fraction: float = DEFAULT_STILL_FRACTION,
     vertical: object = (0.0, 0.0, 1.0),
+    reference_step: float | None = None,
 ) -> np.ndarray:
     """Label every step of a 3D trajectory with one of nine directions (000 eq. 2-15).
 
@@ -174,6 +175,11 @@ def curvature_3d(
         Steps shorter than ``still_fraction * median step length`` are none.
     vertical : array_like, shape (3,)
         The up direction (the cylinder axis); z for the session frame.
+    reference_step : float, optional
+        The step length the still test is relative to; by default the median
+        step of ``points``. A reader that labels a piece of a longer trajectory
+        passes the median step of the trajectory up to the piece's end, so that
+        the piece's labels do not depend on what comes after it.
 
     Returns
     -------
@@ -215,7 +221,8 @@ def curvature_3d(
     near_zero = tolerance * step
     flat = np.abs(height) <= near_zero
     straight = np.abs(pan) <= near_zero
-    still = step <= still_fraction * np.median(step)
+    reference = np.median(step) if reference_step is None else reference_step
+    still = step <= still_fraction * reference
 
     up, down = height > 0, height < 0
     left, right = pan < 0, pan > 0

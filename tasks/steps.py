@@ -11,7 +11,8 @@ step, the evidence the classifiers of :mod:`fusion` consume:
   §4.3), ``events`` (contact changes in the step) and ``duration`` (phase
   length bins, phases only);
   (3D curvature and object curvature in the ``slices`` and ``phases``
-  layouts only: their "still" test uses the whole trajectory's median step);
+  layouts only: their "still" test uses the median step of the trajectory,
+  whole or up to the phase's end);
 * continuous **descriptors**: the state of the motion at each step's end
   (:data:`DESCRIPTOR_NAMES`: elapsed time, hand position and velocity, the
   stops so far, distance travelled, palm verticality, grip aperture, object
@@ -41,8 +42,10 @@ Step layouts (:class:`StepConfig` ``steps``):
     only the state of the motion at the last sample speaks for it); a phase
     that began less than ``confirm_s`` before the last sample is not yet
     trusted (the smoothing's edge), and before any contact the reach alone is
-    in progress. The features inside a complete phase (curvature, counts) are
-    read with the offline filters of that phase's samples.
+    in progress. The features inside a complete phase are read when it has
+    ended, from the samples up to its end (the curvature in metres, its still
+    test against the median step seen by then), so they stay the same whatever
+    is seen after (``tests/tasks/test_steps.py`` checks it at random cuts).
 ``"slices"``
     ``n_steps`` slices of equal arc length of the whole trajectory (000 §IV.A,
     the paper default 8): the papers' assumption that the trajectory's extent
@@ -128,10 +131,10 @@ class StepConfig:
         Step length of the ``period`` layout for camera tracks (002: 7 frames
         at 30 fps).
     rescale : str, default "uniform"
-        Rescaling before curvature in the ``slices`` and ``phases`` layouts
-        (``per-axis`` is 000 eq. 1, ``--method paper``; ``uniform`` keeps the
-        shape). It needs the whole trajectory's extent; the ``period`` layout
-        works in metres.
+        Rescaling before curvature in the ``slices`` layout (``per-axis`` is
+        000 eq. 1, ``--method paper``; ``uniform`` keeps the shape). It needs
+        the whole trajectory's extent; the ``period`` and ``phases`` layouts
+        work in metres.
     filter_half_width : int, default 4
         Centred mean filter of 9 points (000 §IV.A), ``slices`` and ``phases``.
     curvature_tolerance : float, default 0.3
@@ -579,6 +582,7 @@ class _Reading:
         self.grasp_types = (grasp_model.predict(session.glove.raw)
                             if grasp_model is not None and session.glove is not None else None)
         self.n_grasp_types = 0 if grasp_model is None else len(grasp_model.prototypes_)
+        self._curvature: dict[tuple[int, int, bytes], np.ndarray] = {}
 
     def _points(self, n: int) -> np.ndarray:
         """The filtered positions of the first ``n`` samples (the filter's edge is at n)."""
@@ -593,14 +597,21 @@ class _Reading:
         t, points, config = self.t[:n], self._points(n), self.config
         counts = {f: _parts.per_step(v[:n], k, b, paired) for f, (v, k) in self.labels.items()}
         center = _parts.curvature_center(self.session, points, events)
-        offset, scale = rescale_transform(points, config.rescale)
-        scaled = (points - offset) * scale
-        if points.shape[1] == 3:
-            curv = curvature_3d(scaled, (center - offset) * scale, config.curvature_tolerance)
-            counts["curvature"] = _parts.per_step(curv, len(CURVATURE_3D), b, paired)
-        else:
-            counts["curvature_2d"] = _parts.per_step(curvature_2d(scaled), len(CURVATURE_2D), b,
+        if paired and points.shape[1] == 3:
+            counts["curvature"] = self._phase_curvature(points, b, center)
+        elif paired:
+            # slopes of the positions' own units: each label reads three neighbouring samples
+            counts["curvature_2d"] = _parts.per_step(curvature_2d(points), len(CURVATURE_2D), b,
                                                      paired)
+        else:
+            offset, scale = rescale_transform(points, config.rescale)
+            scaled = (points - offset) * scale
+            if points.shape[1] == 3:
+                curv = curvature_3d(scaled, (center - offset) * scale, config.curvature_tolerance)
+                counts["curvature"] = _parts.per_step(curv, len(CURVATURE_3D), b, paired)
+            else:
+                counts["curvature_2d"] = _parts.per_step(curvature_2d(scaled), len(CURVATURE_2D),
+                                                         b, paired)
         if self.object_labels is not None:
             counts["object_curvature"] = _parts.per_step(self.object_labels[: n - 1],
                                                          len(CURVATURE_3D), b, paired)
@@ -615,6 +626,30 @@ class _Reading:
         if approach is not None:
             counts["approach"] = approach
         return counts
+
+    def _phase_curvature(self, points: np.ndarray, b: np.ndarray, center: np.ndarray
+                         ) -> np.ndarray:
+        """3D curvature counts of every complete phase ``b`` (pairs), read when the
+        phase ended: in the recording's units (a uniform rescale would not change
+        the labels, and a per-axis one needs the whole trial's extent), the still
+        test against the median step up to the phase's end. A phase's counts are
+        therefore the same for every prefix it is complete in (kept, by the phase's
+        samples and the centre, for the next prefix); the phase in progress has none."""
+        out = np.zeros((len(b) // 2, len(CURVATURE_3D)), dtype=np.int64)
+        for k, (lo, hi) in enumerate(b.reshape(-1, 2)[:-1]):
+            if hi <= lo:
+                continue
+            key = (int(lo), int(hi), center.tobytes())
+            counts = self._curvature.get(key)
+            if counts is None:
+                lengths = np.linalg.norm(np.diff(points[: hi + 1], axis=0), axis=1)
+                labels = curvature_3d(points[lo : hi + 1], center, self.config.curvature_tolerance,
+                                      reference_step=float(np.median(lengths)))
+                counts = np.bincount(labels, minlength=len(CURVATURE_3D))
+                if hi + self.config.filter_half_width < len(points):
+                    self._curvature[key] = counts  # past the filter's edge: final
+            out[k] = counts
+        return out
 
     def descriptors(self, n: int, b: np.ndarray, paired: bool, events: list) -> np.ndarray:
         """The state of the motion at the end of each step ``b`` of the first ``n`` samples."""

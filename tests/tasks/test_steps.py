@@ -8,6 +8,7 @@ import pytest
 from datasets.session import Session, TrackerStream
 from datasets.synthetic import simulate_dataset
 from tasks.errors import TaskError, TrajectoryTooShort
+from tasks.grasp_types import GraspTypeModel
 from tasks.steps import (
     CANONICAL_PHASES,
     N_DESCRIPTORS,
@@ -173,22 +174,28 @@ def test_complete_phases_of_a_cut_session_are_the_whole_sessions(
 ) -> None:
     """Online phases: every phase complete in a cut session is the whole session's
     phase of that name, ending where it ends there (within the 0.15 s lag the
-    online contract allows); nothing is declared over for want of data."""
+    online contract allows), with the same evidence - every feature family's
+    counts (the curvature's still test included) and the state of the motion at
+    its end; nothing is declared over for want of data."""
     rng = np.random.default_rng(9)
     config = StepConfig(steps="phases")
+    grasp_model = GraspTypeModel().fit(np.concatenate([s.glove.raw for s in sessions]))  # type: ignore[union-attr]
     for session in sessions:
-        whole = extract_steps(session, config)
+        whole = extract_steps(session, config, grasp_model=grasp_model)
         t = session.tracker.t  # type: ignore[union-attr]
         for c in rng.uniform(t[20], t[-1], size=8):
-            part = extract_steps(session.until(float(c)), config)
+            part = extract_steps(session.until(float(c)), config, grasp_model=grasp_model)
             k = int(part.is_complete.sum())
+            where = f"{session.name} cut at {c:.2f} s"
             assert k == part.n_steps - 1 and not part.is_complete[-1]
-            assert part.names[:k] == whole.names[:k], (session.name, c)
-            np.testing.assert_allclose(part.t_end[:k], whole.t_end[:k], atol=0.15,
-                                       err_msg=f"{session.name} cut at {c:.2f} s")
-            for family in ("duration", "events"):
-                np.testing.assert_array_equal(part.counts[family][:k],
-                                              whole.counts[family][:k], err_msg=family)
+            assert part.names[:k] == whole.names[:k], where
+            np.testing.assert_allclose(part.t_end[:k], whole.t_end[:k], atol=0.15, err_msg=where)
+            assert set(part.counts) == set(whole.counts) >= {"curvature", "grasp_type"}
+            for family in part.counts:
+                np.testing.assert_array_equal(part.counts[family][:k], whole.counts[family][:k],
+                                              err_msg=f"{family}, {where}")
+            np.testing.assert_array_equal(part.descriptors[:k], whole.descriptors[:k],
+                                          err_msg=where)
 
 
 def _assert_same_steps(a: StepFeatures, b: StepFeatures) -> None:
