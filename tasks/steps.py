@@ -341,20 +341,20 @@ def extract_steps(
     Returns
     -------
     StepFeatures
-        In the ``period`` layout the complete steps and the step in progress;
-        in the others the complete steps only.
+        In the ``period`` and ``phases`` layouts the complete steps and the step
+        in progress; in the ``slices`` layout the complete steps only.
 
     Raises
     ------
     TaskError
         No hand trajectory; :class:`~tasks.errors.TrajectoryTooShort` with fewer
-        than :data:`MIN_SAMPLES` samples, or (``slices``, ``phases``) too few to
-        filter and slice.
+        than :data:`MIN_SAMPLES` samples, or (``slices``) too few to filter and
+        slice.
     """
     t, raw = hand_trajectory(session)
     if len(t) < MIN_SAMPLES:
         raise TrajectoryTooShort(f"{session.name}: hand trajectory", MIN_SAMPLES, len(t),
-                                 "to hold any evidence")
+                                 "any evidence")
     layout = resolve_layout(session, config)
     if layout == "period":
         return _online_steps(session, config, grasp_model, t, raw)
@@ -408,7 +408,7 @@ def extract_prefixes(
             except TrajectoryTooShort:
                 continue
         return out
-    fewest = max(MIN_SAMPLES, 2 * config.filter_half_width + 3)
+    fewest = MIN_SAMPLES
     if len(t) < fewest:
         return []
     reading = _Reading(session, config, grasp_model, t, raw, "phases")
@@ -567,11 +567,12 @@ class _Reading:
     def __init__(self, session: Session, config: StepConfig,
                  grasp_model: GraspTypeModel | None, t: np.ndarray, raw: np.ndarray,
                  layout: str) -> None:
-        if len(t) < 2 * config.filter_half_width + 3:
+        if layout == "slices" and len(t) < 2 * config.filter_half_width + 3:
+            # (the phases layout reads a shorter trial as the reach in progress)
             raise TrajectoryTooShort(
                 f"{session.name}: hand trajectory", 2 * config.filter_half_width + 3, len(t),
-                f"to filter and slice (the {layout} layout; the default period layout needs "
-                f"{MIN_SAMPLES})",
+                f"filtering and slicing (the slices layout; the phases and period layouts "
+                f"need {MIN_SAMPLES})",
             )
         self.session, self.config, self.t, self.raw = session, config, t, raw
         self.points = mean_filter(raw, config.filter_half_width)

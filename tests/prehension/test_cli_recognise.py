@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from benchmarks.bench_online_multimodal import cut_raw_folder
 from datasets.mcap_io import write_session_mcap
 from datasets.session import Session
 from datasets.synthetic import simulate_dataset
@@ -168,10 +169,41 @@ def test_session_without_a_tracker_stream(data: dict[str, Path]) -> None:
                           "no tracker or camera stream")
 
 
-def test_session_too_short_to_slice(data: dict[str, Path]) -> None:
-    path = data["bad"] / "short.mcap"
-    assert_one_line_error(run("classify", data["model"], path), str(path),
-                          "needed at least 11 samples")
+def _cut_to_frames(source: Path, target: Path, frames: int) -> None:
+    """``source`` (a raw session folder) as if the recording had stopped after
+    ``frames`` tracker frames (each device file cut at that time)."""
+    meta = json.loads((source / "session.json").read_text())
+    polhemus = (source / meta["polhemus"]["file"]).read_text().split()
+    stations = len(meta["polhemus"]["stations"])
+    numbers = sorted({int(v) for v in polhemus[1::8]})  # frame numbers, 8 columns a row
+    assert len(polhemus) % 8 == 0 and len(numbers) * stations * 8 == len(polhemus)
+    cut_raw_folder(source, target, (numbers[frames - 1] + 0.5) / numbers[-1])
+
+
+def test_a_multimodal_recording_of_a_few_samples_is_undecided_not_refused(
+    data: dict[str, Path],
+) -> None:
+    """Only fewer than 3 tracker samples hold no evidence; a raw folder cut after 3
+    or 10 frames (a few milliseconds, far too short for the paper's 9-point
+    filter) classifies with exit 0: the reach in progress, nothing decided."""
+    raw = data["root"] / "raw"
+    assert run("simulate", raw, "--raw", "--subjects", "1", "--trials", "1",
+               "--seed", "8").exit_code == 0
+    source = sorted(raw.iterdir())[0]
+    for frames in (3, 10):
+        cut = data["root"] / f"cut{frames}"
+        _cut_to_frames(source, cut, frames)
+        result = run("classify", data["model"], cut, "--json")
+        assert result.exit_code == 0, result.output
+        record = json.loads(result.stdout)
+        assert record["decided"] is False and record["confidence"] < 0.6
+        assert [(s["phase"], s["complete"]) for s in record["steps"]] == [("reach", False)]
+    two = data["root"] / "cut2"
+    _cut_to_frames(source, two, 2)
+    assert_one_line_error(run("classify", data["model"], two, "--json"), str(two),
+                          "needed at least 3 samples", "given 2")
+    short = data["bad"] / "short.mcap"  # 5 samples
+    assert run("classify", data["model"], short, "--json").exit_code == 0
 
 
 def test_training_on_one_class_leaves_no_model(data: dict[str, Path], tmp_path: Path) -> None:

@@ -135,8 +135,9 @@ def test_errors_of_a_trial_name_the_input(task_model: Model, loaded: list[Sessio
     glove_only = Session(name=loaded[0].name, glove=loaded[0].glove)
     with pytest.raises(TaskError, match=r"^gloves\.mcap: no tracker or camera stream"):
         prehension.classify(task_model, glove_only, name="gloves.mcap")
-    with pytest.raises(TaskError, match=r"^short\.mcap: hand trajectory: needed at least"):
-        prehension.classify(task_model, loaded[0].until(0.02), name="short.mcap")
+    two = loaded[0].until(float(loaded[0].tracker.t[1]))  # type: ignore[union-attr]
+    with pytest.raises(TaskError, match=r"^short\.mcap: hand trajectory: needed at least 3"):
+        prehension.classify(task_model, two, name="short.mcap")
 
 
 def test_train_errors(loaded: list[Session]) -> None:

@@ -253,6 +253,8 @@ def test_too_short_session_raises_trajectory_too_short(sessions: list[Session]) 
     with pytest.raises(TrajectoryTooShort, match=r"s01_.*hand trajectory: needed at least 11"):
         extract_steps(short, StepConfig(steps="slices"))
     assert extract_steps(short, StepConfig(steps="period")).n_steps == 1  # the step in progress
+    reach = extract_steps(short)  # the phases layout: the reach in progress
+    assert reach.names == ("reach",) and not reach.is_complete[0]
 
 
 def test_session_without_tracker_or_camera_raises(sessions: list[Session]) -> None:
