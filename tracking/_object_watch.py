@@ -97,7 +97,6 @@ class ObjectWatch:
     ----------
     corners : ndarray, shape (4, 2), px, or None when not found
     inliers : int, RANSAC inliers of the detection being followed
-    detections : int, SIFT calls made
     """
 
     def __init__(self, locator: Locator, config: ObjectWatchConfig, frame_size: tuple[int, int]):
@@ -109,7 +108,6 @@ class ObjectWatch:
         # perspective it is not the mean of the corners (several px apart)
         self._center_offset = np.zeros(2)
         self.inliers = 0
-        self.detections = 0
         self._template: np.ndarray | None = None
         self._template_zero = np.zeros(0, np.float32)  # raveled, minus its mean
         self._template_energy = 0.0  # sum of squares of _template_zero
@@ -152,7 +150,6 @@ class ObjectWatch:
             x, y, w, h = box
             roi = clip_box((x - grow, y - grow, w + 2 * grow, h + 2 * grow), self.frame_size)
         self._last_try = index
-        self.detections += 1
         found = self.locator.locate(frame, roi=roi)
         if found is None:
             return
