@@ -310,11 +310,6 @@ class OutputPlan:
             info = os.stat(path)
             self._input_ids.add((info.st_dev, info.st_ino))
 
-    def add_inputs(self, paths: Iterable[_Path]) -> None:
-        """Declare more files the run reads (e.g. found inside folders)."""
-        for path in paths:
-            self._note_input(Path(path))
-
     # --------------------------------------------------------- declare
     def add(self, path: _Path) -> Path:
         """Declare a file the run will write, and check it now.
