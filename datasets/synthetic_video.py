@@ -28,7 +28,6 @@ scene filmed under ``webcam`` conditions.
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -38,7 +37,8 @@ import numpy as np
 
 from datasets import _video_scene as scene
 from datasets._video_motion import MotionConfig, Stage, VideoMotion, plan_motion
-from datasets.errors import SessionFormatError
+from datasets.errors import DatasetError, SessionFormatError
+from datasets.json_file import read_json, write_json
 from datasets.output import atomic_path, atomic_write
 
 #: Things in the scene that are skin-coloured but not the acting hand.
@@ -285,8 +285,7 @@ class VideoTruth:
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Write the truth as JSON, atomically (see :func:`truth_path`)."""
-        with atomic_write(path, "w") as handle:
-            json.dump(self.to_dict(), handle)
+        write_json(path, self.to_dict())
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> VideoTruth:
@@ -294,16 +293,15 @@ class VideoTruth:
 
         Raises
         ------
-        SessionFormatError
-            The file is not JSON, or a field is missing or has the wrong shape.
+        DatasetError
+            The file is not a JSON video truth (:func:`datasets.json_file.read_json`);
+            :class:`SessionFormatError` when a field is missing or has the wrong shape.
         """
-        try:
-            raw = json.loads(Path(path).read_text())
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            raise SessionFormatError(path, "<file>", f"a JSON video truth file ({exc})") from exc
-        if not isinstance(raw, dict) or raw.get("format") != _TRUTH_FORMAT:
-            raise SessionFormatError(path, "format", f"{_TRUTH_FORMAT!r}")
+        raw = read_json(path, what="video truth file", file_format=_TRUTH_FORMAT,
+                        version=_TRUTH_VERSION, error=DatasetError)
         n = raw.get("frames")
+        if not isinstance(n, int) or n < 1:
+            raise SessionFormatError(path, "frames", "a positive integer")
 
         def array(name: str, shape: tuple[int, ...]) -> np.ndarray:
             try:
@@ -314,8 +312,6 @@ class VideoTruth:
                 raise SessionFormatError(path, name, f"an array of shape {shape}")
             return value
 
-        if not isinstance(n, int) or n < 1:
-            raise SessionFormatError(path, "frames", "a positive integer")
         try:
             return cls(
                 hand_center=array("hand_center", (n, 2)),
@@ -326,11 +322,10 @@ class VideoTruth:
                 release_frame=int(raw["release_frame"]),
                 face_box=array("face_box", (4,)),
                 task=str(raw["task"]), grasp=str(raw["grasp"]), subject=str(raw["subject"]),
-                trial=int(raw.get("trial", 0)), fps=float(raw.get("fps", 30.0)),
-                variant=str(raw.get("variant", "plain")),
-                face_source=str(raw.get("face_source", "astronaut")),
-                distractors=tuple(str(d) for d in raw.get("distractors", ())),
-                mirrored=bool(raw.get("mirrored", False)),
+                trial=int(raw["trial"]), fps=float(raw["fps"]), variant=str(raw["variant"]),
+                face_source=str(raw["face_source"]),
+                distractors=tuple(str(d) for d in raw["distractors"]),
+                mirrored=bool(raw["mirrored"]),
             )
         except (KeyError, TypeError, ValueError) as exc:
             raise SessionFormatError(path, str(exc).strip("'"), "a label or frame index") from exc

@@ -12,7 +12,7 @@ import pytest
 
 from datasets import _video_scene
 from datasets._video_motion import MotionConfig, plan_motion
-from datasets.errors import SessionFormatError
+from datasets.errors import DatasetError, SessionFormatError
 from datasets.synthetic_video import (
     OBJECT_TEMPLATE,
     VideoConfig,
@@ -183,11 +183,12 @@ def test_bad_config_and_labels_raise(tmp_path):
 
 def test_damaged_truth_file_names_the_field(tmp_path):
     bad = tmp_path / "v.truth.json"
-    bad.write_text('{"format": "prehension.video-truth", "frames": 2, "hand_center": [1]}')
+    bad.write_text('{"format": "prehension.video-truth", "version": 1, "frames": 2, '
+                   '"hand_center": [1]}')
     with pytest.raises(SessionFormatError, match=r"v\.truth\.json.*hand_center"):
         VideoTruth.load(bad)
     bad.write_text("not json")
-    with pytest.raises(SessionFormatError, match="JSON"):
+    with pytest.raises(DatasetError, match="JSON"):
         VideoTruth.load(bad)
 
 
