@@ -106,12 +106,15 @@ def test_classify_of_labelled_inputs_ends_with_the_accuracy(data: dict[str, Path
     assert not any(line.startswith("accuracy") for line in mixed.stdout.splitlines())
 
 
-def test_evaluate_says_how_many_folds_it_used(data: dict[str, Path]) -> None:
-    result = run("evaluate", data["sessions"], "--target", "grasp", "--folds", "1000", "--json")
+def test_evaluate_says_how_many_folds_it_used(data: dict[str, Path], tmp_path: Path) -> None:
+    # four sessions (two of each grasp): as many folds as sessions, at a third of the cost
+    for path in sorted(data["sessions"].glob("s0[12]_pick-and-place_*.mcap")):
+        (tmp_path / path.name).symlink_to(path)
+    result = run("evaluate", tmp_path, "--target", "grasp", "--folds", "1000", "--json")
     assert result.exit_code == 0, result.output
-    assert json.loads(result.stdout)["folds"] == "12"
-    human = run("evaluate", data["sessions"], "--target", "grasp", "--folds", "1000")
-    assert "folds = 12 (asked for 1000; there are 12 sessions)" in human.stdout
+    assert json.loads(result.stdout)["folds"] == "4"
+    human = run("evaluate", tmp_path, "--target", "grasp", "--folds", "1000")
+    assert "folds = 4 (asked for 1000; there are 4 sessions)" in human.stdout
 
 
 def test_evaluate_json_has_the_spec_fields(data: dict[str, Path]) -> None:
