@@ -34,9 +34,6 @@ class TrackConfig:
     ----------
     predictor : str
         ``"holt"`` (002) or ``"kalman"`` (constant velocity).
-    holt_alpha, holt_beta : float or None
-        Holt smoothing constants; None takes :class:`tracking.holt.HoltPredictor`'s
-        defaults, the one Holt default of the project.
     kalman_process_noise, kalman_measurement_noise : float
         Kalman variances, px²/frame⁴ and px².
     grasp : GraspConfig
@@ -73,8 +70,6 @@ class TrackConfig:
     """
 
     predictor: str = "holt"
-    holt_alpha: float | None = None
-    holt_beta: float | None = None
     kalman_process_noise: float = 1.0
     kalman_measurement_noise: float = 4.0
     grasp: GraspConfig = field(default_factory=GraspConfig)
@@ -116,9 +111,7 @@ class TrackConfig:
             # both variances are in px squared
             return KalmanPredictor(self.kalman_process_noise * scale**2,
                                    self.kalman_measurement_noise * scale**2)
-        if self.holt_alpha is None or self.holt_beta is None:
-            return HoltPredictor()
-        return HoltPredictor(self.holt_alpha, self.holt_beta)
+        return HoltPredictor()  # its defaults: the one Holt setting of the project
 
 
 @dataclass(frozen=True, eq=False)
