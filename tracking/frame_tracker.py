@@ -40,12 +40,10 @@ class TrackConfig:
         The grasp rule (:func:`tasks.grasp_event.grasp_frame`).
     object_watch : ObjectWatchConfig
         When SIFT runs again and how the object is followed in between.
-    exclude_object : str
-        ``"auto"``: when the object is skin-coloured, zero the skin map where
-        the frame still shows the object as it looked at its detection (a hand
-        in front of it stays); ``"box"``: zero its whole box; ``"never"``.
     skin_object_fraction : float
-        The object is skin-coloured when this fraction of its box is skin.
+        The object is skin-coloured when this fraction of its box is skin; then
+        the skin map is zeroed where the frame still shows the object as it
+        looked at its detection (a hand in front of it stays).
     face_grow : float
         The excluded face box is grown by this fraction of its size on each side
         and by twice that downwards (neck).
@@ -74,7 +72,6 @@ class TrackConfig:
     kalman_measurement_noise: float = 4.0
     grasp: GraspConfig = field(default_factory=GraspConfig)
     object_watch: ObjectWatchConfig = field(default_factory=ObjectWatchConfig)
-    exclude_object: str = "auto"
     skin_object_fraction: float = 0.2
     face_grow: float = 0.25
     face_frames: int = 10
@@ -87,10 +84,6 @@ class TrackConfig:
     def __post_init__(self) -> None:
         if self.predictor not in ("holt", "kalman"):
             raise ValueError(f"predictor: expected 'holt' or 'kalman', got {self.predictor!r}")
-        if self.exclude_object not in ("auto", "box", "never"):
-            raise ValueError(
-                f"exclude_object: expected 'auto', 'box' or 'never', got {self.exclude_object!r}"
-            )
         step = 1.0 / self.work_scale if self.work_scale > 0 else 0.0
         if not (0 < self.work_scale <= 1 and abs(step - round(step)) < 1e-9):
             raise ValueError(
@@ -328,11 +321,8 @@ class FrameTracker:
             prob[y : y + h, x : x + w] = self.skin.back_project(patch)
         self.chooser.suppress(prob, step, self.hand_box if self.hand_box is not None
                               else self.start_box)
-        if watch is not None and obj_center is not None:
-            if config.exclude_object == "box":
-                excluded.append(_to_work(watch.box, step))  # type: ignore[arg-type]
-            elif config.exclude_object == "auto" and self.skin_object:
-                watch.zero_object_pixels(frame, prob, step)
+        if watch is not None and obj_center is not None and self.skin_object:
+            watch.zero_object_pixels(frame, prob, step)
         hand = self.tracker.update(prob, excluded)
         cx, cy = (float(v) * step + self.offset for v in hand.center)
         center = None if hand.lost else (cx, cy)
