@@ -1,28 +1,23 @@
-"""The peer baseline: 1-nearest-neighbour on resampled trajectories (DTW or Euclidean).
+"""The peer baseline: 1-nearest-neighbour on resampled trajectories (Euclidean).
 
 Generic peers classify the wrist trajectories of the hand-polhemus dataset by
 resampling each one to 100 points by time index and taking the label of the
-nearest training trajectory, under either the Euclidean distance of the
-stacked points or dynamic time warping (DTW). This module reproduces that so
-``prehension evaluate`` can report it on the same folds as the paper methods.
+nearest training trajectory under the Euclidean distance of the stacked
+points (they also report dynamic time warping, 0.985 against Euclidean's 0.991
+on these folds). This module reproduces the Euclidean peer so ``prehension
+evaluate`` can report it on the same folds as the paper methods.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Literal
 
 import numpy as np
 
 from fusion.errors import FusionError, NotFittedError
 
-Metric = Literal["dtw", "euclidean"]
-
 DEFAULT_POINTS = 100
 """Points per resampled trajectory (the peers' choice)."""
-
-DEFAULT_CHUNK_PAIRS = 4096
-"""Trajectory pairs whose DTW tables are filled at once (bounds memory to ~40 MB)."""
 
 
 def check_points(points: np.ndarray, name: str = "points") -> np.ndarray:
@@ -105,106 +100,6 @@ def on_time_grid(t: np.ndarray, points: np.ndarray, dt: float, n_points: int) ->
     return np.stack([np.interp(grid, t, array[:, k]) for k in range(array.shape[1])], axis=1)
 
 
-def znormalise(points: np.ndarray) -> np.ndarray:
-    """Per-axis z-normalisation: zero mean, unit standard deviation.
-
-    An axis that does not vary is only centred (its deviation is 0).
-
-    Parameters
-    ----------
-    points : ndarray, shape (n, d)
-
-    Returns
-    -------
-    ndarray, shape (n, d)
-    """
-    array = np.asarray(points, dtype=np.float64)
-    spread = array.std(axis=0)
-    return (array - array.mean(axis=0)) / np.where(spread > 0, spread, 1.0)
-
-
-def dtw_distances(
-    queries: np.ndarray, references: np.ndarray, window: float | None = None
-) -> np.ndarray:
-    """DTW distance of every query to every reference.
-
-    The local cost is the Euclidean distance between points; the distance is
-    the least total cost of a monotone warping path from (0, 0) to (n-1, m-1)
-    with steps (1, 0), (0, 1), (1, 1).
-
-    Parameters
-    ----------
-    queries : ndarray, shape (q, n, d)
-    references : ndarray, shape (r, m, d)
-    window : float, optional
-        Sakoe-Chiba band as a fraction of the longer length: cells with
-        ``|i - j| > ceil(window * max(n, m))`` are forbidden (the band is
-        widened to ``|n - m|`` so that a path always exists). None: no band.
-
-    Returns
-    -------
-    ndarray, shape (q, r)
-
-    Notes
-    -----
-    The table is filled row by row for all pairs at once. Within a row, with
-    ``a[j] = c[i, j] + min(D[i-1, j], D[i-1, j-1])``, the recurrence
-    ``D[i, j] = min(a[j], c[i, j] + D[i, j-1])`` unrolls to
-    ``D[i, j] = S[j] + min_{k <= j}(a[k] - S[k])`` with ``S`` the running sum of
-    ``c[i]``, i.e. a cumulative minimum: n Python steps per chunk of pairs.
-    """
-    q_all = np.asarray(queries, dtype=np.float64)
-    r_all = np.asarray(references, dtype=np.float64)
-    if q_all.ndim != 3 or r_all.ndim != 3 or q_all.shape[2] != r_all.shape[2]:
-        raise FusionError(
-            f"queries, references: expected shapes (q, n, d) and (r, m, d), got "
-            f"{q_all.shape} and {r_all.shape}"
-        )
-    n, m = q_all.shape[1], r_all.shape[1]
-    radius = max(n, m)
-    if window is not None:
-        if not window >= 0:
-            raise FusionError(f"window: expected a non-negative fraction, got {window}")
-        radius = max(int(np.ceil(window * max(n, m))), abs(n - m))
-    # every (query, reference) pair, query-major, so the result reshapes to (q, r)
-    q_index = np.repeat(np.arange(len(q_all)), len(r_all))
-    r_index = np.tile(np.arange(len(r_all)), len(q_all))
-    result = np.empty(q_index.size)
-    for start in range(0, q_index.size, DEFAULT_CHUNK_PAIRS):
-        chunk = slice(start, start + DEFAULT_CHUNK_PAIRS)
-        result[chunk] = _dtw_pairs(q_all[q_index[chunk]], r_all[r_index[chunk]], radius)
-    return result.reshape(len(q_all), len(r_all))
-
-
-def _dtw_pairs(a: np.ndarray, b: np.ndarray, radius: int) -> np.ndarray:
-    """DTW of pairs ``a[p]``, ``b[p]``; shapes (p, n, d), (p, m, d) -> (p,).
-
-    Only the cells with ``|i - j| <= radius`` are filled.
-    """
-    n, m = a.shape[1], b.shape[1]
-    # One contiguous (p, m) plane per axis keeps the per-row arithmetic on
-    # contiguous memory.
-    planes = np.ascontiguousarray(np.moveaxis(b, 2, 0))
-    # previous[:, j + 1] = D[i - 1, j]; column 0 stands for j = -1, so that the
-    # start cell sees D[-1, -1] = 0 and every other border cell infinity.
-    previous = np.full((len(a), m + 1), np.inf)
-    previous[:, 0] = 0.0
-    for i in range(n):
-        lo, hi = max(0, i - radius), min(m, i + radius + 1)
-        squared = np.zeros((len(a), hi - lo))
-        for axis, plane in enumerate(planes):
-            squared += (plane[:, lo:hi] - a[:, i, axis, None]) ** 2
-        cost = np.sqrt(squared)  # c[i, j], Euclidean point distance
-        # a[j] = c[i, j] + min(D[i-1, j], D[i-1, j-1])
-        arrive = cost + np.minimum(previous[:, lo + 1 : hi + 1], previous[:, lo:hi])
-        running = np.cumsum(cost, axis=1)  # S[j]
-        current = np.full_like(previous, np.inf)
-        # D[i, j] = min(a[j], c[i, j] + D[i, j-1]) = S[j] + min_{lo<=k<=j} (a[k] - S[k])
-        current[:, lo + 1 : hi + 1] = running + np.minimum.accumulate(arrive - running, axis=1)
-        previous = current
-    return np.asarray(previous[:, m])
-
-
 def euclidean_distances(queries: np.ndarray, references: np.ndarray) -> np.ndarray:
     """Euclidean distance between the stacked points of every query and reference.
 
@@ -233,45 +128,23 @@ class NearestNeighbour:
 
     Parameters
     ----------
-    metric : {"dtw", "euclidean"}, default "dtw"
     n_points : int, default 100
         Each trajectory is resampled to this many points by sample index.
-    window : float, optional
-        Sakoe-Chiba band fraction for DTW (None: no band).
-    normalise : bool, default False
-        z-normalise each axis of each resampled trajectory, which makes the
-        comparison ignore where on the table and how large the movement was.
-        Off by default: on the hand-polhemus folds the raw positions reproduce
-        the peers (Euclidean 0.991, DTW 0.985) and z-normalising loses about
-        0.025 (0.964 / 0.961), because where the hand goes is part of the task.
 
     Attributes
     ----------
     references_ : ndarray, shape (n_train, n_points, d)
-        Resampled (and normalised) training trajectories.
+        Resampled training trajectories.
     labels_ : tuple of str
     classes_ : tuple of str
     """
 
-    def __init__(
-        self,
-        metric: Metric = "dtw",
-        n_points: int = DEFAULT_POINTS,
-        window: float | None = None,
-        normalise: bool = False,
-    ) -> None:
-        self.metric = metric
+    def __init__(self, n_points: int = DEFAULT_POINTS) -> None:
         self.n_points = n_points
-        self.window = window
-        self.normalise = normalise
 
     def _prepare(self, trajectories: Sequence[np.ndarray], name: str) -> np.ndarray:
-        if self.metric not in ("dtw", "euclidean"):
-            raise FusionError(f"metric: expected 'dtw' or 'euclidean', got {self.metric!r}")
-        prepared = []
-        for k, points in enumerate(trajectories):
-            resampled = resample(None, check_points(points, f"{name}[{k}]"), self.n_points)
-            prepared.append(znormalise(resampled) if self.normalise else resampled)
+        prepared = [resample(None, check_points(points, f"{name}[{k}]"), self.n_points)
+                    for k, points in enumerate(trajectories)]
         if not prepared:
             raise FusionError(f"{name}: expected at least one trajectory")
         dims = {p.shape[1] for p in prepared}
@@ -327,8 +200,6 @@ class NearestNeighbour:
                 f"trajectories: expected {references.shape[2]}-d points like the training data, "
                 f"got {queries.shape[2]}-d"
             )
-        if self.metric == "dtw":
-            return dtw_distances(queries, references, self.window)
         return euclidean_distances(queries, references)
 
     def predict(self, trajectories: Sequence[np.ndarray]) -> list[str]:

@@ -214,7 +214,7 @@ def evaluate_fold(
     train_labels = [x.labels[target] for x in train_sessions]
     longest = max(float(np.ptp(hand_trajectory(x)[0])) for x in train_sessions)
     n_points = int(np.ceil(longest / BASELINE_DT_S)) + 1
-    peer = NearestNeighbour(metric="euclidean", n_points=n_points).fit(
+    peer = NearestNeighbour(n_points=n_points).fit(
         [_peer_series(x, f, n_points) for x in train_sessions for f in BASELINE_PREFIXES],
         [y for y in train_labels for _ in BASELINE_PREFIXES])
     baseline: dict[tuple[str, float], tuple[str, ...]] = {}

@@ -1,50 +1,17 @@
-"""Peer baseline: DTW against a naive reference, resampling, 1-NN, errors."""
+"""Peer baseline: Euclidean distances, resampling, 1-NN, errors."""
 
 import numpy as np
 import pytest
 
-from fusion.baseline import (
-    NearestNeighbour,
-    dtw_distances,
-    euclidean_distances,
-    resample,
-    znormalise,
-)
+from fusion.baseline import NearestNeighbour, euclidean_distances, resample
 from fusion.errors import FusionError, NotFittedError
 
 
-def naive_dtw(a: np.ndarray, b: np.ndarray, radius: int | None = None) -> float:
-    n, m = len(a), len(b)
-    table = np.full((n + 1, m + 1), np.inf)
-    table[0, 0] = 0.0
-    for i in range(1, n + 1):
-        for j in range(1, m + 1):
-            if radius is not None and abs(i - j) > radius:
-                continue
-            cost = np.linalg.norm(a[i - 1] - b[j - 1])
-            table[i, j] = cost + min(table[i - 1, j], table[i, j - 1], table[i - 1, j - 1])
-    return float(table[n, m])
-
-
-def test_dtw_matches_naive_reference():
-    rng = np.random.default_rng(31)
-    queries = rng.normal(size=(3, 12, 3))
-    references = rng.normal(size=(4, 15, 3))
-    fast = dtw_distances(queries, references)
-    banded = dtw_distances(queries, references, window=0.2)  # radius ceil(0.2*15) = 3
-    for q in range(3):
-        for r in range(4):
-            assert fast[q, r] == pytest.approx(naive_dtw(queries[q], references[r]))
-            assert banded[q, r] == pytest.approx(naive_dtw(queries[q], references[r], 3))
-
-
-def test_dtw_of_time_shifted_copy_is_below_lockstep_cost():
+def test_euclidean_distance_is_that_of_the_stacked_points():
     t = np.linspace(0, 2 * np.pi, 60)
     a = np.stack([np.sin(t), np.cos(t), t], axis=1)[None]
     b = np.stack([np.sin(t - 0.4), np.cos(t - 0.4), t - 0.4], axis=1)[None]
-    assert dtw_distances(a, a)[0, 0] == 0.0
-    lockstep = np.linalg.norm(a[0] - b[0], axis=1).sum()  # the diagonal warping path
-    assert dtw_distances(a, b)[0, 0] < 0.5 * lockstep
+    assert euclidean_distances(a, a)[0, 0] == pytest.approx(0.0, abs=1e-6)
     assert euclidean_distances(a, b)[0, 0] == pytest.approx(np.linalg.norm(a - b))
 
 
@@ -53,15 +20,9 @@ def test_resample_by_index_and_by_time():
     np.testing.assert_allclose(resample(None, points, 5)[:, 1], [0, 1, 2, 3, 4])
     uneven = resample(np.array([0.0, 0.1, 1.0]), points, 3)
     np.testing.assert_allclose(uneven[1], [1 + 0.4 / 0.9, 2 + 0.8 / 0.9, 0])
-    z = znormalise(resample(None, points, 50))
-    np.testing.assert_allclose(z[:, :2].mean(axis=0), 0, atol=1e-12)
-    np.testing.assert_allclose(z[:, :2].std(axis=0), 1)
-    np.testing.assert_array_equal(z[:, 2], 0)
 
 
-@pytest.mark.parametrize("metric", ["dtw", "euclidean"])
-@pytest.mark.parametrize("normalise", [False, True])
-def test_nearest_neighbour_separates_two_shapes(metric, normalise):
+def test_nearest_neighbour_separates_two_shapes():
     rng = np.random.default_rng(32)
 
     def trial(kind: str) -> np.ndarray:
@@ -73,7 +34,7 @@ def test_nearest_neighbour_separates_two_shapes(metric, normalise):
         return path + rng.normal(scale=0.01, size=path.shape)
 
     kinds = ["lift", "place"] * 6
-    model = NearestNeighbour(metric, n_points=40, normalise=normalise)
+    model = NearestNeighbour(n_points=40)
     model.fit([trial(k) for k in kinds], kinds)
     assert model.classes_ == ("lift", "place")
     truth = ["place", "lift", "lift", "place"]
@@ -90,8 +51,6 @@ def test_errors():
         model.predict([np.zeros((5, 3)), np.zeros((1, 3))])
     with pytest.raises(FusionError, match="one label per trajectory"):
         NearestNeighbour().fit([np.zeros((5, 3))], ["a", "b"])
-    with pytest.raises(FusionError, match="metric: expected 'dtw' or 'euclidean'"):
-        NearestNeighbour(metric="cosine").fit([np.zeros((5, 3))], ["a"])  # type: ignore[arg-type]
     with pytest.raises(FusionError, match="strictly increasing"):
         resample(np.array([0.0, 0.0, 1.0]), np.zeros((3, 3)))
 
@@ -123,13 +82,8 @@ def leave_one_user_out(rows, model, users=None):
 
 
 def test_peer_accuracy_on_real_folds(polhemus_dataset):
-    """The peers report 1-NN Euclidean 0.991 and DTW 0.985 on these folds (100 points).
-
-    Euclidean runs on all four folds (327/330 = 0.991 when measured); DTW,
-    whose full run takes ~20 s, on the user-2 fold only (89/90 = 0.989
-    measured, with and without a 10 % band).
-    """
+    """The peers report 1-NN Euclidean 0.991 on these folds (100 points); 327/330 = 0.991
+    when measured."""
     rows = load_polhemus(polhemus_dataset)
     assert len(rows) == 330
-    assert leave_one_user_out(rows, NearestNeighbour("euclidean")) >= 0.985
-    assert leave_one_user_out(rows, NearestNeighbour("dtw", window=0.1), ["user2"]) >= 0.98
+    assert leave_one_user_out(rows, NearestNeighbour()) >= 0.985
