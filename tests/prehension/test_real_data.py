@@ -2,8 +2,9 @@
 
 All 330 ``.traj`` trials (110 pick-and-place, 220 placements and removals),
 wrist-only tracker logs, so the steps are the online 0.1 s periods. One
-evaluation (about a minute of CPU) is shared by the module; the figures it pins
-are those of ``benchmarks/RESULTS.md`` ("Online recognition"), with a margin.
+evaluation (about a minute of CPU, its folds on every core) is shared by the
+module; the figures it pins are those of ``benchmarks/RESULTS.md`` ("Online
+recognition"), with a margin.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import pytest
 from datasets.loader import load_sessions
 from datasets.session import Session
 from prehension.evaluation import Evaluation, evaluate
+from prehension.parallel import Workers
 from prehension.pipeline import classify, train
 
 #: Measured (this module's evaluation, and benchmarks/RESULTS.md "Online recognition",
@@ -39,7 +41,8 @@ def sessions(polhemus_dataset: Path) -> list[Session]:
 
 @pytest.fixture(scope="module")
 def evaluation(sessions: list[Session]) -> Evaluation:
-    return evaluate(sessions, target="task", folds="subject")
+    # the four folds on every core (the result is the same as in one process)
+    return evaluate(sessions, target="task", folds="subject", workers=Workers(jobs=0))
 
 
 def test_leave_one_subject_out_accuracy(evaluation: Evaluation) -> None:
