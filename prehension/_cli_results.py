@@ -80,7 +80,7 @@ def plot(session_path: Path, model_path: Path | None, out: Path, overwrite: bool
         recognition = pipeline.classify(model, session, name=str(session_path)).recognition
     figure = plots.session_figure(session, t, points, phases, events, recognition)
     with plan:
-        plots.save_figure(figure, plan.stage(out))
+        plan.stage(out).write_bytes(plots.figure_bytes(figure, plots.FORMATS[out.suffix.lower()]))
     if as_json:
         emit_json({"input": str(session_path), "output": str(out), "phases": method,
                    **({"label": recognition.label} if recognition else {})})

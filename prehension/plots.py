@@ -1,8 +1,8 @@
 """Pictures of sessions and results with matplotlib (``prehension plot``, ``report``).
 
 Every function returns a :class:`matplotlib.figure.Figure` drawn on the Agg
-backend (no window, no display needed); :func:`save_figure` writes one as
-PNG or SVG through the atomic writer. Nothing is computed here that the
+backend (no window, no display needed); :func:`figure_bytes` gives it as
+PNG or SVG for the command's output plan to write. Nothing is computed here that the
 library does not already compute: the phases come from
 :func:`tasks.phases.segment_phases`, the posteriors from the recogniser, the
 general trajectories from :func:`tasks.generalize.generalize`; the speed
@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import io
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 import matplotlib
@@ -25,13 +24,12 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
-from datasets.output import atomic_write  # noqa: E402
 from datasets.session import Event, Phase, Session  # noqa: E402
 from fusion.recognition import Recognition  # noqa: E402
 
 #: The decision threshold drawn on posterior plots (docs/cli.md, 000 eq. 20).
 THRESHOLD = 0.7
-#: Image formats ``save_figure`` writes, by suffix.
+#: Image formats of ``plot -o``, by suffix.
 FORMATS = {".png": "png", ".svg": "svg"}
 #: Resolution of PNG files, dots per inch.
 DPI = 110
@@ -52,29 +50,10 @@ def phase_color(name: str) -> str:
     return _PHASE_COLORS[name]
 
 
-def save_figure(figure: Figure, path: str | Path) -> None:
-    """Write ``figure`` to ``path`` (``.png`` or ``.svg``), atomically.
-
-    Raises
-    ------
-    ValueError
-        For another suffix.
-    """
-    target = Path(path)
-    kind = FORMATS.get(target.suffix.lower())
-    if kind is None:
-        raise ValueError(f"{target}: expected a .png or .svg file name")
+def figure_bytes(figure: Figure, kind: str = "png") -> bytes:
+    """``figure`` as PNG (or SVG: ``kind="svg"``) bytes; the figure is closed."""
     buffer = io.BytesIO()
     figure.savefig(buffer, format=kind, dpi=DPI, bbox_inches="tight")
-    plt.close(figure)
-    with atomic_write(target, "wb") as handle:
-        handle.write(buffer.getvalue())
-
-
-def figure_png(figure: Figure) -> bytes:
-    """``figure`` as PNG bytes (closed afterwards)."""
-    buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=DPI, bbox_inches="tight")
     plt.close(figure)
     return buffer.getvalue()
 

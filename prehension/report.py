@@ -91,7 +91,7 @@ def build_report(
     captions: dict[str, str] = {}
 
     def add(name: str, figure: Figure, caption: str) -> None:
-        figures[name] = plots.figure_png(figure)
+        figures[name] = plots.figure_bytes(figure)
         captions[name] = caption
 
     what = "subject" if folds == "subject" else "fold"
