@@ -515,11 +515,6 @@ class OutputPlan:
             shutil.rmtree(staging, ignore_errors=True)
         self._staging_folders.clear()
 
-    @property
-    def targets(self) -> list[Path]:
-        """The declared targets, as given to :meth:`add`, in order."""
-        return [Path(self._targets[p].shown) for p in self._order]
-
 
 __all__ = ["OutputError", "OutputPlan", "atomic_path", "atomic_write", "check_regular_target",
            "resolve_target"]
