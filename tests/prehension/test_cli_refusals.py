@@ -125,7 +125,7 @@ def test_a_skin_sample_without_colour_names_the_image(tmp_path: Path) -> None:
     assert_one_line_error(run("track", video, "--skin", skin), str(skin))
 
 
-def test_a_symlinked_sub_folder_does_not_inflate_evaluate(tmp_path: Path) -> None:
+def test_a_symlinked_sub_folder_does_not_inflate_the_sessions(tmp_path: Path) -> None:
     data = tmp_path / "data"
     (data / "real").mkdir(parents=True)
     for s in simulate_dataset(2, 1, 6):
@@ -133,6 +133,8 @@ def test_a_symlinked_sub_folder_does_not_inflate_evaluate(tmp_path: Path) -> Non
     (data / "link").symlink_to(data / "real", target_is_directory=True)
     lines = run("inspect", data, "--json").stdout.splitlines()
     assert len(lines) == 8
-    result = run("evaluate", data, "--target", "task", "--json")
+    # every command reads its sessions the same way (evaluate saw 16 before): train, the
+    # cheapest that reads them all, sees 8
+    result = run("train", data, "--target", "task", "-o", tmp_path / "m.json", "--json")
     assert result.exit_code == 0, result.output
-    assert json.loads(result.stdout)["n"] == 8
+    assert json.loads(result.stdout)["sessions"] == 8
