@@ -106,18 +106,23 @@ def test_classify_of_labelled_inputs_ends_with_the_accuracy(data: dict[str, Path
     assert not any(line.startswith("accuracy") for line in mixed.stdout.splitlines())
 
 
-def test_evaluate_says_how_many_folds_it_used(data: dict[str, Path], tmp_path: Path) -> None:
-    # four sessions (two of each grasp): as many folds as sessions, at a third of the cost
+def _four_sessions(data: dict[str, Path], folder: Path) -> Path:
+    """Two sessions of each grasp (links): an evaluation at a third of the cost."""
     for path in sorted(data["sessions"].glob("s0[12]_pick-and-place_*.mcap")):
-        (tmp_path / path.name).symlink_to(path)
-    result = run("evaluate", tmp_path, "--target", "grasp", "--folds", "1000", "--json")
+        (folder / path.name).symlink_to(path)
+    return folder
+
+
+def test_evaluate_says_how_many_folds_it_used(data: dict[str, Path], tmp_path: Path) -> None:
+    four = _four_sessions(data, tmp_path)
+    result = run("evaluate", four, "--target", "grasp", "--folds", "1000", "--json")
     assert result.exit_code == 0, result.output
     assert json.loads(result.stdout)["folds"] == "4"
-    human = run("evaluate", tmp_path, "--target", "grasp", "--folds", "1000")
+    human = run("evaluate", four, "--target", "grasp", "--folds", "1000")
     assert "folds = 4 (asked for 1000; there are 4 sessions)" in human.stdout
 
 
-def test_evaluate_json_has_the_spec_fields(data: dict[str, Path]) -> None:
+def test_evaluate_json_has_the_spec_fields(data: dict[str, Path], tmp_path: Path) -> None:
     result = run("evaluate", data["sessions"], "--target", "grasp", "--json")
     assert result.exit_code == 0, result.output
     lines = result.stdout.splitlines()
@@ -128,9 +133,9 @@ def test_evaluate_json_has_the_spec_fields(data: dict[str, Path]) -> None:
     assert set(record["confusion"]) == {"side", "top"}
     assert all({"fraction", "accuracy"} <= set(e) for e in record["early"])
     assert {"name", "accuracy"} <= set(record["baseline"])
-    text = run("evaluate", data["sessions"], "--target", "grasp", "--folds", "2")
+    text = run("evaluate", _four_sessions(data, tmp_path), "--target", "grasp", "--folds", "2")
     assert text.exit_code == 0, text.output
-    assert text.stdout.startswith("grasp: 12 sessions, folds = 2")
+    assert text.stdout.startswith("grasp: 4 sessions, folds = 2")
     assert "early recognition" in text.stdout
 
 
