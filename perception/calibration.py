@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from datasets.fields import Fields
 from datasets.json_file import read_json, write_json
 from perception.errors import CalibrationError
 
@@ -125,34 +126,18 @@ class Calibration:
 
     @classmethod
     def from_dict(cls, data: Any, source: str = "calibration") -> Calibration:
-        """Rebuild from :meth:`to_dict` output.
+        """Rebuild from :meth:`to_dict` output (its format and version are checked
+        by :meth:`load`).
 
         Raises
         ------
         CalibrationError
             A field is missing or wrong; the message names ``source`` and the field.
         """
-        if not isinstance(data, dict) or data.get("format") != _FORMAT:
-            raise CalibrationError(f"{source}: field 'format': expected {_FORMAT!r}")
-        if data.get("version") != _VERSION:
-            raise CalibrationError(f"{source}: field 'version': expected {_VERSION}, "
-                                   f"found {data.get('version')!r}")
-        try:
-            projection = np.asarray(data["projection"], dtype=np.float64)
-        except (KeyError, TypeError, ValueError):
-            projection = np.zeros(0)
-        if projection.shape != (3, 4) or not np.isfinite(projection).all():
-            raise CalibrationError(f"{source}: field 'projection': expected a 3 x 4 array "
-                                   f"of finite numbers")
-        error = data.get("reprojection_error_px")
-        if not isinstance(error, int | float) or not math.isfinite(error) or error < 0:
-            raise CalibrationError(f"{source}: field 'reprojection_error_px': expected a "
-                                   f"non-negative number")
-        n = data.get("n_points")
-        if not isinstance(n, int) or n < 0:
-            raise CalibrationError(f"{source}: field 'n_points': expected a non-negative "
-                                   f"integer")
-        return cls(projection=projection, reprojection_error_px=float(error), n_points=n)
+        fields = Fields(data, source, error=CalibrationError)
+        return cls(projection=fields.array("projection", (3, 4)),
+                   reprojection_error_px=fields.number("reprojection_error_px", 0.0),
+                   n_points=fields.integer("n_points", 0))
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Write the calibration as JSON, atomically."""

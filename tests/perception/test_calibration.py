@@ -118,10 +118,11 @@ def test_damaged_calibration_file_names_file_and_field(tmp_path):
     data = good.to_dict()
     data["projection"] = [[1, 2, 3]]
     path.write_text(json.dumps(data))
-    with pytest.raises(CalibrationError, match=r"calib\.json: field 'projection': expected a 3"):
+    with pytest.raises(CalibrationError,
+                       match=r"calib\.json: field 'projection': expected an array of shape 3 x 4"):
         Calibration.load(path)
-    with pytest.raises(CalibrationError, match="field 'format'"):
-        Calibration.from_dict({"projection": []})
+    with pytest.raises(CalibrationError, match="missing field 'reprojection_error_px'"):
+        Calibration.from_dict({"projection": np.eye(3, 4).tolist()})
 
 
 def test_read_pairs_accepts_header_comments_and_commas(tmp_path):
