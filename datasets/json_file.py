@@ -1,4 +1,4 @@
-"""The project's small versioned JSON files: model files, skin models, calibrations, priors.
+"""The project's small versioned JSON files: model files, skin models, calibrations, video truths.
 
 Each is one JSON object whose ``format`` field names what it holds and whose
 ``version`` field the version of that format::

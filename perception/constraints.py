@@ -10,26 +10,13 @@ camera distances; the face itself is kept relative to the frame.
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 
 import numpy as np
 
-from datasets.json_file import read_json, write_json
 from perception.errors import PerceptionError
 
 Box = tuple[int, int, int, int]
-
-_FIELDS = (
-    "face_center_mean_",
-    "face_center_std_",
-    "face_width_mean_",
-    "face_width_std_",
-    "hand_offset_mean_",
-    "hand_offset_std_",
-    "hand_size_mean_",
-    "hand_size_std_",
-)
 
 
 def _check_boxes(name: str, boxes: np.ndarray | list[Box]) -> np.ndarray:
@@ -274,49 +261,6 @@ class KinematicConstraints:
         offset = (_center(box) - _center(face)) / float(face[2])
         z = np.abs(offset - self.hand_offset_mean_) / self.hand_offset_std_
         return bool((z <= self.n_std).all())
-
-    # -------------------------------------------------------------- save/load
-    def save(self, path: str | os.PathLike[str]) -> None:
-        """Write the priors as JSON (atomically)."""
-        self._checked()
-        payload: dict[str, object] = {
-            "format": "prehension.constraints",
-            "version": 1,
-            "n_std": self.n_std,
-            "min_std": self.min_std,
-        }
-        for name in _FIELDS:
-            value = getattr(self, name)
-            payload[name.rstrip("_")] = np.asarray(value, dtype=float).tolist()
-        write_json(path, payload)
-
-    @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> KinematicConstraints:
-        """Read priors written by :meth:`save`.
-
-        Raises
-        ------
-        PerceptionError
-            When the file is unreadable or a field is missing or malformed (named).
-        """
-        where = str(path)
-        payload = read_json(path, what="constraints file", file_format="prehension.constraints",
-                            version=1, error=PerceptionError)
-        prior = cls(
-            n_std=float(payload.get("n_std", 3.0)), min_std=float(payload.get("min_std", 0.05))
-        )
-        for name in _FIELDS:
-            key = name.rstrip("_")
-            scalar = name.startswith("face_width")
-            try:
-                value = np.asarray(payload[key], dtype=float)
-            except (KeyError, TypeError, ValueError):
-                value = np.empty(0)
-            if value.shape != (() if scalar else (2,)) or not np.isfinite(value).all():
-                shape = "a number" if scalar else "2 numbers"
-                raise PerceptionError(f"{where}: field {key!r}: expected {shape}")
-            setattr(prior, name, float(value) if scalar else value)
-        return prior
 
 
 def clip_box(box: tuple[float, float, float, float], frame_size: tuple[int, int]) -> Box:

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import pytest
 
@@ -59,19 +57,7 @@ def test_without_a_face_the_prior_face_is_used() -> None:
     assert (limits.mean_size < limits.max_size).all()
 
 
-def test_save_load_round_trip(tmp_path) -> None:
-    faces, hands = samples(50, seed=4)
-    prior = KinematicConstraints(n_std=2.5).fit(faces, hands, FRAME)
-    path = tmp_path / "constraints.json"
-    prior.save(path)
-    loaded = KinematicConstraints.load(path)
-    assert loaded.n_std == 2.5
-    for name in ("hand_offset_mean_", "hand_size_std_", "face_center_mean_"):
-        np.testing.assert_allclose(getattr(loaded, name), getattr(prior, name))
-    assert loaded.face_width_mean_ == pytest.approx(prior.face_width_mean_)
-
-
-def test_errors(tmp_path) -> None:
+def test_errors() -> None:
     with pytest.raises(PerceptionError, match="not fitted"):
         KinematicConstraints().initial_window(None, FRAME)
     with pytest.raises(ValueError, match=r"face_boxes: expected an \(n, 4\) array"):
@@ -79,13 +65,6 @@ def test_errors(tmp_path) -> None:
     faces, hands = samples(10)
     with pytest.raises(ValueError, match="hand_boxes: expected 10 rows"):
         KinematicConstraints().fit(faces, hands[:5], FRAME)
-    path = tmp_path / "c.json"
-    KinematicConstraints.default().save(path)
-    payload = json.loads(path.read_text())
-    payload["hand_size_mean"] = [1.0]
-    path.write_text(json.dumps(payload))
-    with pytest.raises(PerceptionError, match=r"field 'hand_size_mean': expected 2 numbers"):
-        KinematicConstraints.load(path)
 
 
 def test_plausible_face_rejects_a_face_on_the_table() -> None:
