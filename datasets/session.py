@@ -299,17 +299,6 @@ class Session:
             streams[key] = entry
         return {"labels": dict(self.labels), "streams": streams}
 
-    def to_dict(self) -> dict[str, Any]:
-        """A plain dict of the session; arrays stay numpy arrays."""
-        out: dict[str, Any] = {"name": self.name, "labels": dict(self.labels)}
-        for key, stream in self.streams().items():
-            out[key] = {f: getattr(stream, f) for f in stream.__dataclass_fields__}
-        out["truth_phases"] = [vars(p) for p in self.truth_phases]
-        out["truth_events"] = [vars(e) for e in self.truth_events]
-        out["object_position"] = self.object_position
-        out["source"] = dict(self.source)
-        return out
-
     def __repr__(self) -> str:
         parts = []
         for key, stream in self.streams().items():
