@@ -82,7 +82,10 @@ class Stage:
     hand_size_px : float
         Half length of the palm, px.
     object_scale : float
-        Scale of the cup photograph in the frame.
+        Scale of the object's picture in the frame.
+    object_px : (width, height)
+        Size of the object's picture (the SIFT template), px before
+        ``object_scale`` ((260, 300): the cup photograph).
     entry : str
         ``"bottom"``: the forearm comes in from the bottom edge; ``"left"``:
         from the left edge, the hand resting near it.
@@ -93,6 +96,7 @@ class Stage:
     fps: float = 30.0
     hand_size_px: float = 36.0
     object_scale: float = 0.5
+    object_px: tuple[int, int] = (260, 300)
     entry: str = "bottom"
 
 
@@ -228,6 +232,9 @@ def plan_motion(task: str, grasp: str, subject_index: int, trial: int, seed: int
     cup = _cup_home(stage) + person.uniform(-0.03, 0.03, 2) * (w, h) \
         + rng.normal(0, m.jitter_px, 2)
     scale = stage.object_scale
+    # the grasp targets in the object's picture, as fractions of its size (the
+    # cup photograph: its rim at (125, 100), its body's left edge at x = 20 of 260 x 300)
+    width_px, height_px = (float(v) for v in stage.object_px)
 
     def frames(seconds: float) -> int:
         jitter = 1.0 + rng.uniform(-m.timing_jitter, m.timing_jitter)
@@ -238,14 +245,15 @@ def plan_motion(task: str, grasp: str, subject_index: int, trial: int, seed: int
         return np.array([-chord[1], chord[0]]) / max(float(np.hypot(*chord)), 1.0) * amount
 
     if grasp == "top":
-        # Palm on the rim (template point (125, 100) of the 260 x 300 crop).
-        target = cup + np.array([-5.0, -50.0]) * scale
+        # Palm on the rim (or the top of a box)
+        target = cup + np.array([-5.0 / 260 * width_px, -50.0 / 300 * height_px]) * scale
         c1 = rest + 0.2 * (target - rest) + np.array([0.0, -0.4 * abs(target[1] - rest[1])])
         c2 = target + np.array([0.0, -m.top_approach_px])
         leave = target + np.array([0.0, -1.5 * m.top_approach_px])
     else:
-        # Palm against the left of the cup body, at its height.
-        target = cup + np.array([-110.0 * scale - 0.6 * size, 10.0 * scale])
+        # Palm against the left of the cup body (or box), at its height.
+        target = cup + np.array([-110.0 / 260 * width_px * scale - 0.6 * size,
+                                 10.0 / 300 * height_px * scale])
         c1 = rest + np.array([-0.5 * m.side_approach_px, -0.6 * abs(target[1] - rest[1])])
         c2 = target + np.array([-m.side_approach_px, 0.0])
         leave = target + np.array([-1.5 * m.side_approach_px, 0.0])

@@ -102,6 +102,118 @@ def _rotate_chroma(bgr: np.ndarray, alpha: np.ndarray) -> np.ndarray:
     return cv2.cvtColor(np.clip(lab, 0, 255).astype(np.uint8), cv2.COLOR_LAB2BGR)
 
 
+def _turn_chroma(bgr: np.ndarray, alpha: np.ndarray, degrees: float) -> np.ndarray:
+    """Turn the object's colours by ``degrees`` round the grey axis, keeping lightness (Lab)."""
+    lab = cv2.cvtColor(bgr, cv2.COLOR_BGR2LAB).astype(np.float32)
+    inside = alpha > 0.05
+    a, b = lab[..., 1] - 128.0, lab[..., 2] - 128.0
+    cos, sin = np.cos(np.radians(degrees)), np.sin(np.radians(degrees))
+    lab[..., 1] = np.where(inside, 128.0 + cos * a - sin * b, lab[..., 1])
+    lab[..., 2] = np.where(inside, 128.0 + sin * a + cos * b, lab[..., 2])
+    return cv2.cvtColor(np.clip(lab, 0, 255).astype(np.uint8), cv2.COLOR_LAB2BGR)
+
+
+def skin_hue(palette: np.ndarray) -> float:
+    """The median hue (OpenCV 0-180) of skin pixels."""
+    return float(np.median(cv2.cvtColor(palette[None], cv2.COLOR_BGR2HSV)[0, :, 0]))
+
+
+def tone_skin(bgr: np.ndarray, lightness: float, warmth: float) -> np.ndarray:
+    """Another person's skin: lightness scaled, yellow-blue shifted by ``warmth`` (Lab)."""
+    if lightness == 1.0 and warmth == 0.0:
+        return bgr
+    lab = cv2.cvtColor(bgr.reshape(-1, 1, 3), cv2.COLOR_BGR2LAB).astype(np.float32)
+    lab[..., 0] *= lightness
+    lab[..., 2] += warmth
+    toned = cv2.cvtColor(np.clip(lab, 0, 255).astype(np.uint8), cv2.COLOR_LAB2BGR)
+    return toned.reshape(bgr.shape)
+
+
+#: Letters printed on a simulated box (its brand name and small print).
+_LETTERS = "ABCDEFGHKLMNPRSTUVWXYZ0123456789"
+
+
+def box_picture(seed: int, aspect: float, skin_hued: bool, hue_of_skin: float
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """A printed box face (a tea or cereal box) drawn from ``seed``: BGR and alpha.
+
+    Its area is that of the cup photograph (279 px square root) and its
+    width / height is ``aspect``; a base colour away from skin hue (or at
+    it, ``skin_hued``), panels, a brand name, small print and a barcode, so
+    that SIFT has corners and blobs to find, as on a real package.
+    """
+    rng = np.random.default_rng([seed, 31])
+    w, h = int(round(279 * np.sqrt(aspect))), int(round(279 / np.sqrt(aspect)))
+    hue = hue_of_skin if skin_hued else float(rng.uniform(40, 165))
+    saturation = 0.6 * 255 * 0.7 if skin_hued else float(rng.uniform(90, 220))
+
+    def colour(h_: float, s_: float, v_: float) -> tuple[int, int, int]:
+        hsv = np.array([[[h_ % 180, np.clip(s_, 0, 255), np.clip(v_, 0, 255)]]], np.uint8)
+        b, g, r = cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)[0, 0]
+        return int(b), int(g), int(r)
+
+    image = np.empty((h, w, 3), np.uint8)
+    image[:] = colour(hue, saturation, rng.uniform(140, 220))
+    for _ in range(int(rng.integers(2, 5))):  # panels
+        x0, y0 = int(rng.uniform(0, 0.7) * w), int(rng.uniform(0, 0.7) * h)
+        x1, y1 = x0 + int(rng.uniform(0.2, 0.5) * w), y0 + int(rng.uniform(0.1, 0.4) * h)
+        shade = colour(hue + rng.uniform(-15, 15) if skin_hued else rng.uniform(40, 165),
+                       rng.uniform(0.5, 1.0) * saturation, rng.uniform(60, 250))
+        cv2.rectangle(image, (x0, y0), (x1, y1), shade, -1)
+    for _ in range(int(rng.integers(2, 5))):  # round logos
+        centre = (int(rng.uniform(0.15, 0.85) * w), int(rng.uniform(0.15, 0.85) * h))
+        cv2.circle(image, centre, int(rng.uniform(0.04, 0.12) * min(w, h)),
+                   colour(rng.uniform(0, 180), rng.uniform(0, 255), rng.uniform(20, 250)), -1)
+    ink = (20, 20, 20) if rng.random() < 0.5 else (245, 245, 245)
+    name = "".join(rng.choice(list(_LETTERS), int(rng.integers(3, 7))))
+    scale = 0.9 * w / (30 * len(name))
+    cv2.putText(image, name, (int(0.08 * w), int(rng.uniform(0.25, 0.45) * h)),
+                cv2.FONT_HERSHEY_DUPLEX, scale, ink, max(1, int(2 * scale)), cv2.LINE_AA)
+    for row in range(int(rng.integers(2, 5))):  # small print
+        line = "".join(rng.choice(list(_LETTERS + "   "), 18))
+        cv2.putText(image, line, (int(0.08 * w), int((0.6 + 0.07 * row) * h)),
+                    cv2.FONT_HERSHEY_SIMPLEX, 0.35 * w / 180, ink, 1, cv2.LINE_AA)
+    bx, by = int(0.62 * w), int(0.78 * h)  # barcode
+    cv2.rectangle(image, (bx - 4, by - 4), (int(0.92 * w) + 4, int(0.95 * h) + 4),
+                  (245, 245, 245), -1)
+    for x in range(bx, int(0.92 * w), 3):
+        if rng.random() < 0.5:
+            cv2.line(image, (x, by), (x, int(0.95 * h)), (15, 15, 15), int(rng.integers(1, 3)))
+    cv2.rectangle(image, (0, 0), (w - 1, h - 1), colour(hue, saturation, 90), 3)
+    noise = rng.normal(0, 3, image.shape)
+    image = np.clip(cv2.GaussianBlur(image, (0, 0), 0.7) + noise, 0, 255).astype(np.uint8)
+    alpha = np.zeros((h, w), np.float32)
+    alpha[1:-1, 1:-1] = 1.0
+    return image, alpha
+
+
+def object_picture(kind: str, turn_deg: float, aspect: float, seed: int, skin_hued: bool,
+                   assets: SceneAssets, palette: np.ndarray | None = None
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """The object as photographed (the SIFT template) and its alpha, full resolution.
+
+    ``kind`` ``"cup"``: the cup photograph, its colours turned by ``turn_deg``
+    round the grey axis (or glazed at skin hue, ``skin_hued``: the palette's),
+    stretched to width / height ``aspect`` times its own at the same area;
+    ``"box"``: :func:`box_picture`.
+    """
+    hue = skin_hue(palette if palette is not None else assets.skin_palette)
+    if kind == "box":
+        return box_picture(seed, aspect, skin_hued, hue)
+    alpha = assets.cup_alpha
+    if skin_hued:
+        bgr = assets.mug_bgr if palette is None else \
+            _skin_glaze(_read_photo(CUP_PHOTO), alpha, hue)
+    else:
+        bgr = assets.cup_bgr if turn_deg == 0 else _turn_chroma(assets.cup_bgr, alpha, turn_deg)
+    if aspect != 1.0:
+        h, w = bgr.shape[:2]
+        size = (int(round(w * np.sqrt(aspect))), int(round(h / np.sqrt(aspect))))
+        bgr = cv2.resize(bgr, size, interpolation=cv2.INTER_AREA)
+        alpha = cv2.resize(alpha, size, interpolation=cv2.INTER_AREA)
+    return bgr, alpha
+
+
 def _skin_glaze(bgr: np.ndarray, alpha: np.ndarray, skin_hue: float) -> np.ndarray:
     """Recolour the saturated red-brown glaze to the face's skin hue (``brown-mug``)."""
     hsv = cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV)
@@ -119,7 +231,6 @@ def load_assets() -> SceneAssets:
     palette = np.concatenate(
         [head[r0:r1, c0:c1].reshape(-1, 3) for r0, r1, c0, c1 in _SKIN_PATCHES]
     )
-    skin_hue = float(np.median(cv2.cvtColor(palette[None], cv2.COLOR_BGR2HSV)[0, :, 0]))
     crop = _read_photo(CUP_PHOTO)
     alpha = _cup_alpha(crop.shape[:2])
     (cx, cy), (ax, ay) = _HEAD_ELLIPSE
@@ -128,7 +239,7 @@ def load_assets() -> SceneAssets:
         head_alpha=_ellipse_alpha(head.shape[:2], (cx, cy), (ax, ay), 4),
         face_box=np.array(_FACE_IN_HEAD),
         cup_bgr=_rotate_chroma(crop, alpha),
-        mug_bgr=_skin_glaze(crop, alpha, skin_hue),
+        mug_bgr=_skin_glaze(crop, alpha, skin_hue(palette)),
         cup_alpha=alpha,
         skin_palette=palette,
     )
@@ -161,8 +272,9 @@ def skin_texture(palette: np.ndarray, size: int, rng: np.random.Generator) -> np
 
 
 def background(width: int, height: int, table_y: int, rng: np.random.Generator,
-               assets: SceneAssets, head_scale: float) -> tuple[np.ndarray, np.ndarray]:
-    """Wall, head, shoulders and a textured table top.
+               assets: SceneAssets, head_scale: float, look: Look | None = None
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Wall, head, shoulders and a textured table top (coloured as ``look`` says).
 
     Returns
     -------
@@ -170,8 +282,10 @@ def background(width: int, height: int, table_y: int, rng: np.random.Generator,
     face_box : ndarray, shape (4,)
         x, y, w, h of the face in the image (px).
     """
+    look = look if look is not None else Look()
     image = np.empty((height, width, 3), np.uint8)
-    wall = np.linspace(150, 125, table_y)[:, None, None] * np.array([1.0, 0.95, 0.88])
+    level = look.wall_level
+    wall = np.linspace(level, level * 125 / 150, table_y)[:, None, None] * np.array(look.wall_tint)
     image[:table_y] = wall.astype(np.uint8)
     # Table: a cool green-grey with coarse blotches and fine grain, so that a
     # scene without the cup still offers SIFT some distracting keypoints.
@@ -179,25 +293,55 @@ def background(width: int, height: int, table_y: int, rng: np.random.Generator,
                         interpolation=cv2.INTER_CUBIC)
     fine = cv2.GaussianBlur(rng.normal(0, 10, (height - table_y, width)), (0, 0), 1.0)
     shade = (coarse + fine)[..., None]
-    table = np.array([105.0, 118.0, 96.0]) + shade
+    table = np.array(look.table_bgr, np.float64) + shade
     image[table_y:] = np.clip(table, 0, 255).astype(np.uint8)
     for _ in range(40):
         x, y = int(rng.integers(0, width)), int(rng.integers(table_y + 5, height))
         length = int(rng.integers(15, 60))
-        tone = tuple(int(c) for c in np.array([80, 95, 75]) + rng.integers(-15, 15, 3))
+        tone = tuple(int(c) for c in np.array(look.table_bgr) - (25, 23, 21)
+                     + rng.integers(-15, 15, 3))
         cv2.line(image, (x, y), (x + length, y + int(rng.integers(-3, 4))), tone, 1, cv2.LINE_AA)
-    cv2.line(image, (0, table_y), (width, table_y), (60, 70, 60), 2)
+    edge = tuple(int(c) for c in np.clip(np.array(look.table_bgr) - (45, 48, 36), 0, 255))
+    cv2.line(image, (0, table_y), (width, table_y), edge, 2)
     # Shoulders of a navy shirt, then the head on top of them.
     shoulders = np.array([(width // 2 - 150, table_y), (width // 2 - 110, table_y - 55),
                           (width // 2 + 110, table_y - 55), (width // 2 + 150, table_y)])
-    cv2.fillPoly(image, [shoulders.astype(np.int32)], (90, 45, 30))
-    head = cv2.resize(assets.head_bgr, None, fx=head_scale, fy=head_scale,
+    cv2.fillPoly(image, [shoulders.astype(np.int32)], look.shirt_bgr)
+    head_bgr = tone_skin(assets.head_bgr, look.skin_lightness, look.skin_warmth)
+    head = cv2.resize(head_bgr, None, fx=head_scale, fy=head_scale,
                       interpolation=cv2.INTER_AREA)
     alpha = cv2.resize(assets.head_alpha, (head.shape[1], head.shape[0]))
     hx, hy = width // 2 - head.shape[1] // 2, 2
     blend(image, head, alpha, hx, hy)
     face_box = assets.face_box * head_scale + np.array([hx, hy, 0.0, 0.0])
     return image, face_box
+
+
+@dataclass(frozen=True)
+class Look:
+    """How the room and the subject look (the defaults: the ``fixed`` look).
+
+    Attributes
+    ----------
+    wall_level : float
+        Grey level of the wall's top (150); it darkens to 5/6 of it at the table.
+    wall_tint : (b, g, r)
+        Per-channel factors of the wall ((1.0, 0.95, 0.88): a warm white).
+    table_bgr : (b, g, r)
+        Mean colour of the table top ((105, 118, 96): a cool green-grey).
+    shirt_bgr : (b, g, r)
+        The shoulders' shirt ((90, 45, 30): navy).
+    skin_lightness, skin_warmth : float
+        The subject's skin (face and hands) against the photograph's: Lab
+        lightness scaled by the first, yellow shifted by the second (1.0, 0.0).
+    """
+
+    wall_level: float = 150.0
+    wall_tint: tuple[float, float, float] = (1.0, 0.95, 0.88)
+    table_bgr: tuple[int, int, int] = (105, 118, 96)
+    shirt_bgr: tuple[int, int, int] = (90, 45, 30)
+    skin_lightness: float = 1.0
+    skin_warmth: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -326,10 +470,11 @@ def _second_hand_xy(props: Props, rng: np.random.Generator) -> np.ndarray:
 
 
 def static_layer(props: Props, rng: np.random.Generator,
-                 assets: SceneAssets, texture: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                 assets: SceneAssets, texture: np.ndarray,
+                 look: Look | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Everything that does not move: wall, face, table, and the distractors."""
     image, face_box = background(props.width, props.height, props.table_y, rng,
-                                 assets, props.head_scale)
+                                 assets, props.head_scale, look)
     h, w, size = props.height, props.width, props.hand_size_px
     if "second-hand" in props.distractors:
         x, y = _second_hand_xy(props, rng)

@@ -48,6 +48,11 @@ VARIANTS = ("plain", *DISTRACTORS, "hard", "webcam", "combined")
 SECOND_HAND_PLACES = ("beside", "between", "far")
 #: Where the acting arm enters the frame.
 ENTRIES = ("bottom", "left")
+#: How the room, the subject and the object look: the shipped ``fixed`` look,
+#: or one ``drawn`` per video (:func:`draw_look`).
+LOOKS = ("fixed", "drawn")
+#: The object on the table: the cup photograph, or a printed box.
+OBJECT_KINDS = ("cup", "box")
 TASKS = ("pick-and-place", "pick-and-lift")
 GRASPS = ("top", "side")
 #: File name of the SIFT template written beside a video dataset.
@@ -113,6 +118,23 @@ class VideoConfig:
         reach, as a webcam reacts to the arm coming in (0: none).
     blur_sigma : float
         Webcam softness, Gaussian sigma in px (0: none).
+    look : str
+        One of :data:`LOOKS` (``"fixed"``); ``"drawn"`` makes :func:`draw_scene`
+        draw the fields below per video (:func:`draw_look`).
+    object_kind : str
+        One of :data:`OBJECT_KINDS` (``"cup"``).
+    object_turn_deg : float
+        The cup's colours turned by this round the grey axis (Lab), degrees (0).
+    object_aspect : float
+        The object's width / height against the cup photograph's, at the same
+        area (1.0; a box's own width / height).
+    object_seed : int
+        Draws a box's print (0).
+    room : datasets._video_scene.Look
+        Wall, table, shirt and the subject's skin tone.
+    light_bgr : (b, g, r)
+        Static gain of each channel: the room's brightness and light colour
+        ((1.0, 1.0, 1.0)).
     """
 
     width: int = 640
@@ -140,6 +162,13 @@ class VideoConfig:
     white_balance_drift: float = 0.0
     exposure_change: float = 0.0
     blur_sigma: float = 0.0
+    look: str = "fixed"
+    object_kind: str = "cup"
+    object_turn_deg: float = 0.0
+    object_aspect: float = 1.0
+    object_seed: int = 0
+    room: scene.Look = field(default_factory=scene.Look)
+    light_bgr: tuple[float, float, float] = (1.0, 1.0, 1.0)
 
     def __post_init__(self) -> None:
         if self.variant not in VARIANTS:
@@ -159,6 +188,9 @@ class VideoConfig:
                              f"{self.width} x {self.height}")
         if not 1 <= self.jpeg_quality <= 100:
             raise ValueError(f"jpeg_quality: expected 1-100, got {self.jpeg_quality}")
+        if self.look not in LOOKS or self.object_kind not in OBJECT_KINDS:
+            raise ValueError(f"look, object_kind: expected one of {LOOKS} and of "
+                             f"{OBJECT_KINDS}, got {self.look!r}, {self.object_kind!r}")
         if self.fps <= 0 or len(self.codec) != 4:
             raise ValueError(f"fps, codec: expected fps > 0 and a 4-letter FourCC, got "
                              f"{self.fps}, {self.codec!r}")
@@ -171,6 +203,48 @@ class VideoConfig:
         return (self.variant,) if self.variant in DISTRACTORS else ()
 
 
+#: Sleeves and shirts a subject may wear (BGR; none near skin hue).
+_CLOTHES = ((130, 70, 40), (60, 60, 60), (40, 90, 40), (150, 150, 150), (30, 30, 30),
+            (120, 40, 80))
+#: Table tops: green-grey, grey, white, dark, blue, pale wood (low saturation).
+_TABLES = ((105, 118, 96), (120, 120, 120), (190, 195, 200), (60, 55, 50), (140, 110, 80),
+           (150, 170, 185))
+
+
+def draw_look(config: VideoConfig, rng: np.random.Generator) -> VideoConfig:
+    """One video's look: the object, the subject and the room (``look="drawn"``).
+
+    The object is the cup photograph turned to another colour (+-60 degrees
+    round the grey axis from its blue-green, staying away from skin hue) and
+    stretched (width / height 0.8-1.25), or a printed box (0.6-1.6) - either
+    half the time; skin lighter or darker (Lab lightness x 0.55-1.1) and
+    warmer or cooler; the palm 30-42 px (the arm in proportion); one of six
+    sleeves and six table tops; the wall 120-200 grey levels; the room's light
+    0.75-1.2 as bright with a colour cast of +-8 % per channel. Ranges are
+    what desks and people look like to a webcam, not tuned to the tracker.
+    """
+    if config.look != "drawn":
+        return config
+    box = bool(rng.random() < 0.5)
+    hand = float(rng.uniform(30.0, 42.0))
+    wall = float(rng.uniform(120.0, 200.0))
+    light = float(rng.uniform(0.75, 1.2)) * (1.0 + rng.uniform(-0.08, 0.08, 3))
+    tint = rng.uniform(0.85, 1.0, 3)
+    room = scene.Look(
+        wall_level=wall, wall_tint=(float(tint[0]), float(tint[1]), float(tint[2])),
+        table_bgr=_TABLES[int(rng.integers(len(_TABLES)))],
+        shirt_bgr=_CLOTHES[int(rng.integers(len(_CLOTHES)))],
+        skin_lightness=float(rng.uniform(0.55, 1.1)), skin_warmth=float(rng.uniform(-6, 10)))
+    return replace(
+        config, object_kind="box" if box else "cup",
+        object_turn_deg=0.0 if box else float(rng.uniform(-60.0, 60.0)),
+        object_aspect=float(rng.uniform(0.6, 1.6) if box else rng.uniform(0.8, 1.25)),
+        object_seed=int(rng.integers(2**31)), room=room,
+        light_bgr=(float(light[0]), float(light[1]), float(light[2])),
+        hand_size_px=hand, arm_width_px=int(round(44 * hand / 36)),
+        sleeve_bgr=_CLOTHES[int(rng.integers(len(_CLOTHES)))])
+
+
 def draw_scene(config: VideoConfig, rng: np.random.Generator) -> VideoConfig:
     """One video's scene for the ``hard``, ``webcam`` and ``combined`` variants
     (others unchanged); ``combined`` draws the ``webcam`` conditions, then the
@@ -181,8 +255,11 @@ def draw_scene(config: VideoConfig, rng: np.random.Generator) -> VideoConfig:
     not, the arm from the bottom or the left, the hand resting 0-1.2 s
     before it moves, exposure and white-balance drift, blur, noise, JPEG
     quality 35-70 and a cup of 80-200 px. The ranges are what a 640 x 480
-    webcam on a desk shows, not tuned to the tracker.
+    webcam on a desk shows, not tuned to the tracker. With ``look="drawn"``
+    every variant also draws its look (:func:`draw_look`).
     """
+    if config.look == "drawn":
+        config = draw_look(config, np.random.default_rng(rng.integers(2**63)))
     if config.variant == "combined":
         filmed = draw_scene(replace(config, variant="webcam"), rng)
         staged = draw_scene(replace(config, variant="hard"), rng)
@@ -243,6 +320,10 @@ class VideoTruth:
         What skin-coloured things besides the acting hand the scene holds.
     mirrored : bool
         Whether the video was flipped left-right (a selfie view).
+    object_kind : str
+        One of :data:`OBJECT_KINDS`.
+    skin_lightness : float
+        The subject's skin lightness against the shipped face's (1.0).
     """
 
     hand_center: np.ndarray
@@ -261,6 +342,8 @@ class VideoTruth:
     face_source: str = "astronaut"
     distractors: tuple[str, ...] = ()
     mirrored: bool = False
+    object_kind: str = "cup"
+    skin_lightness: float = 1.0
 
     @property
     def frames(self) -> int:
@@ -275,6 +358,7 @@ class VideoTruth:
             "trial": self.trial, "fps": self.fps, "variant": self.variant,
             "face_source": self.face_source, "frames": self.frames,
             "distractors": list(self.distractors), "mirrored": self.mirrored,
+            "object_kind": self.object_kind, "skin_lightness": self.skin_lightness,
             "grasp_frame": self.grasp_frame, "release_frame": self.release_frame,
             "face_box": self.face_box.tolist(),
             "hand_center": np.round(self.hand_center, 3).tolist(),
@@ -326,6 +410,8 @@ class VideoTruth:
                 face_source=str(raw["face_source"]),
                 distractors=tuple(str(d) for d in raw["distractors"]),
                 mirrored=bool(raw["mirrored"]),
+                object_kind=str(raw["object_kind"]),
+                skin_lightness=float(raw["skin_lightness"]),
             )
         except (KeyError, TypeError, ValueError) as exc:
             raise SessionFormatError(path, str(exc).strip("'"), "a label or frame index") from exc
@@ -333,9 +419,22 @@ class VideoTruth:
 
 def stage(config: VideoConfig) -> Stage:
     """What the movement planner needs of a video's look."""
+    bgr, _ = _object(config)
     return Stage(width=config.width, height=config.height, fps=config.fps,
                  hand_size_px=config.hand_size_px, object_scale=config.object_scale,
-                 entry=config.entry)
+                 object_px=(bgr.shape[1], bgr.shape[0]), entry=config.entry)
+
+
+def _object(config: VideoConfig) -> tuple[np.ndarray, np.ndarray]:
+    """The object's picture (BGR, alpha) at full resolution, as ``config`` says."""
+    assets = scene.load_assets()
+    palette = None
+    if config.room.skin_lightness != 1.0 or config.room.skin_warmth != 0.0:
+        palette = scene.tone_skin(assets.skin_palette, config.room.skin_lightness,
+                                  config.room.skin_warmth)
+    return scene.object_picture(config.object_kind, config.object_turn_deg,
+                                config.object_aspect, config.object_seed,
+                                "brown-mug" in config.scene_distractors, assets, palette)
 
 
 def truth_path(video_path: str | os.PathLike[str]) -> Path:
@@ -344,13 +443,19 @@ def truth_path(video_path: str | os.PathLike[str]) -> Path:
 
 
 def object_template(config: VideoConfig = VideoConfig()) -> np.ndarray:
-    """The cup image SIFT must find, BGR uint8 (the ``--object`` template).
+    """The object's image SIFT must find, BGR uint8 (the ``--object`` template).
 
-    It is the photograph crop at full resolution, coloured as in ``config``'s
-    variant; SIFT sees grey levels, which the recolouring keeps.
+    It is the object's picture at full resolution (the cup photograph crop or
+    a box's print), coloured and shaped as ``config`` says (after
+    :func:`draw_scene`: a drawn look's own object).
     """
-    assets = scene.load_assets()
-    return (assets.mug_bgr if "brown-mug" in config.scene_distractors else assets.cup_bgr).copy()
+    return _object(config)[0].copy()
+
+
+def template_path(video_path: str | os.PathLike[str]) -> Path:
+    """Where a video of a drawn look keeps its own object's template:
+    ``s03_pick-and-lift_side_t1.object.png``."""
+    return Path(video_path).with_suffix(".object.png")
 
 
 def render_video(path: str | os.PathLike[str], motion: VideoMotion | np.ndarray,
@@ -384,7 +489,9 @@ def render_video(path: str | os.PathLike[str], motion: VideoMotion | np.ndarray,
         motion = VideoMotion.from_hand_path(np.asarray(motion, np.float64), stage(config))
     distractors = config.scene_distractors
     assets = scene.load_assets()
-    texture = scene.skin_texture(assets.skin_palette, 128, rng)
+    room = config.room
+    palette = scene.tone_skin(assets.skin_palette, room.skin_lightness, room.skin_warmth)
+    texture = scene.skin_texture(palette, 128, rng)
     props = scene.Props(
         width=config.width, height=config.height, table_y=config.table_y,
         head_scale=config.head_scale, hand_size_px=config.hand_size_px,
@@ -392,12 +499,12 @@ def render_video(path: str | os.PathLike[str], motion: VideoMotion | np.ndarray,
         distractors=distractors, second_hand_place=config.second_hand_place,
         rest_xy=(float(motion.hand_xy[0, 0]), float(motion.hand_xy[0, 1])),
         cup_xy=(float(motion.cup_xy[0, 0]), float(motion.cup_xy[0, 1])))
-    still, face_box = scene.static_layer(props, rng, assets, texture)
-    cup = assets.mug_bgr if "brown-mug" in distractors else assets.cup_bgr
-    cup = cv2.resize(cup, None, fx=config.object_scale, fy=config.object_scale,
+    still, face_box = scene.static_layer(props, rng, assets, texture, room)
+    picture, picture_alpha = _object(config)
+    cup = cv2.resize(picture, None, fx=config.object_scale, fy=config.object_scale,
                      interpolation=cv2.INTER_AREA)
-    cup_alpha = cv2.resize(assets.cup_alpha, (cup.shape[1], cup.shape[0]))
-    template_h, template_w = assets.cup_bgr.shape[:2]
+    cup_alpha = cv2.resize(picture_alpha, (cup.shape[1], cup.shape[0]))
+    template_h, template_w = picture.shape[:2]
     unit = np.array([[0, 0], [template_w, 0], [template_w, template_h], [0, template_h]], float)
     # Template corners in the frame, in the pixel-centre convention SIFT uses:
     # template coordinate X lands on patch pixel (X + 0.5) * scale - 0.5.
@@ -422,6 +529,7 @@ def render_video(path: str | os.PathLike[str], motion: VideoMotion | np.ndarray,
     hand_box = np.zeros((n, 4))
     corners = np.zeros((n, 4, 2))
     jpeg = [cv2.IMWRITE_JPEG_QUALITY, int(config.jpeg_quality)]
+    light = np.asarray(config.light_bgr, np.float64)
     bare = texture if "bare-forearm" in distractors else None
     target = Path(path)
     with atomic_path(target) as tmp:
@@ -458,7 +566,7 @@ def render_video(path: str | os.PathLike[str], motion: VideoMotion | np.ndarray,
             if config.blur_sigma > 0:
                 frame = cv2.GaussianBlur(frame, (0, 0), config.blur_sigma)
             ox, oy = rng.integers(0, 16, 2)
-            frame = cv2.transform(frame, np.diag(gain[i] * balance[i]))
+            frame = cv2.transform(frame, np.diag(gain[i] * balance[i] * light))
             frame = cv2.add(frame, noise[i % 4, oy:oy + h, ox:ox + w], dtype=cv2.CV_8U)
             if config.mirror:
                 frame = cv2.flip(frame, 1)
@@ -485,6 +593,7 @@ def render_video(path: str | os.PathLike[str], motion: VideoMotion | np.ndarray,
         variant=config.variant,
         face_source="astronaut",
         distractors=distractors, mirrored=config.mirror,
+        object_kind=config.object_kind, skin_lightness=room.skin_lightness,
     )
 
 
@@ -511,6 +620,8 @@ def simulate_video(path: str | os.PathLike[str], task: str, grasp: str, subject_
     motion = plan_motion(task, grasp, subject_index, trial, seed, config.motion, stage(config))
     truth = render_video(path, motion, config, rng)
     truth.save(truth_path(path))
+    if config.look == "drawn":
+        write_object_template(template_path(path), config)
     return truth
 
 
@@ -529,7 +640,10 @@ def simulate_video_dataset(out_dir: str | os.PathLike[str], subjects: int, trial
     """Every task x grasp x trial for each subject and variant, plus ``object.png``.
 
     Videos are named ``s03_pick-and-lift_side_t1.mp4`` (variants other than
-    ``plain`` add ``_<variant>``); each has a ``.truth.json`` beside it.
+    ``plain`` add ``_<variant>``); each has a ``.truth.json`` beside it. With
+    ``config.look == "drawn"`` every video has its own object, whose template
+    is ``<video stem>.object.png`` (:func:`template_path`), and there is no
+    ``object.png``.
 
     Returns
     -------
@@ -537,7 +651,8 @@ def simulate_video_dataset(out_dir: str | os.PathLike[str], subjects: int, trial
         The video files, in generation order (the template is not listed).
     """
     out = Path(out_dir)
-    write_object_template(out / OBJECT_TEMPLATE, config)
+    if config.look == "fixed":
+        write_object_template(out / OBJECT_TEMPLATE, config)
     paths = []
     for variant, s, task, grasp, trial in _video_trials(subjects, trials, variants):
         variant_config = VideoConfig(**{**config.__dict__, "variant": variant})
@@ -548,13 +663,16 @@ def simulate_video_dataset(out_dir: str | os.PathLike[str], subjects: int, trial
 
 
 def video_dataset_files(subjects: int, trials: int,
-                        variants: tuple[str, ...] = ("plain",)) -> list[str]:
+                        variants: tuple[str, ...] = ("plain",), look: str = "fixed") -> list[str]:
     """The names of every file :func:`simulate_video_dataset` writes into its folder:
-    ``object.png``, then each video followed by its ``.truth.json``."""
-    names = [OBJECT_TEMPLATE]
+    ``object.png``, then each video followed by its ``.truth.json`` (and, for
+    a drawn look, its ``.object.png`` instead of the shared one)."""
+    names = [OBJECT_TEMPLATE] if look == "fixed" else []
     for trial_key in _video_trials(subjects, trials, variants):
         video = _video_name(*trial_key)
         names += [video, truth_path(video).name]
+        if look == "drawn":
+            names.append(template_path(video).name)
     return names
 
 

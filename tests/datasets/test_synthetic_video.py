@@ -18,11 +18,14 @@ from datasets.synthetic_video import (
     VideoConfig,
     VideoTruth,
     draw_scene,
+    object_template,
     render_video,
     simulate_video,
     simulate_video_dataset,
     stage,
+    template_path,
     truth_path,
+    video_dataset_files,
 )
 
 #: A quick movement for tests that only need files, not realistic timing.
@@ -252,3 +255,25 @@ def test_a_mirrored_video_is_the_plain_one_flipped(tmp_path):
     # the same scene (noise and compression aside)
     assert np.mean(np.abs(cv2.flip(a, 1).astype(int) - b.astype(int))) < 6
     assert VideoTruth.load(truth_path(tmp_path / "b.mp4")).mirrored
+
+
+def test_a_drawn_look_gives_each_video_its_own_object_subject_and_room(tmp_path):
+    from perception.sift import ObjectLocator
+
+    drawn = [draw_scene(VideoConfig(look="drawn"), np.random.default_rng(k)) for k in range(12)]
+    assert {c.object_kind for c in drawn} == {"cup", "box"}
+    assert len({c.room.table_bgr for c in drawn}) >= 3 and len({c.sleeve_bgr for c in drawn}) >= 3
+    lightness = [c.room.skin_lightness for c in drawn]
+    assert min(lightness) < 0.8 and max(lightness) > 1.0
+    assert max(c.hand_size_px for c in drawn) - min(c.hand_size_px for c in drawn) > 6
+    templates = [object_template(c) for c in drawn[:4]]
+    assert len({t.shape for t in templates}) == 4  # another shape and aspect each
+    for template in templates:  # every object is one SIFT can find
+        ObjectLocator(template)
+    paths = simulate_video_dataset(tmp_path / "out", 1, 1, 0, config=replace(FAST, look="drawn"))
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == sorted(
+        video_dataset_files(1, 1, look="drawn"))
+    first, second = (cv2.imread(str(template_path(p))) for p in paths[:2])
+    assert first.shape != second.shape or np.abs(first.astype(int) - second).mean() > 10
+    truth = VideoTruth.load(truth_path(paths[0]))
+    assert _skin_share(read_frames(paths[0]), truth) >= 0.9
