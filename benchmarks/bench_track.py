@@ -9,7 +9,10 @@ Renders labelled 640 x 480, 30 fps trials with :mod:`datasets.synthetic_video`
   stay <= 3.0 (the CPU-time ratio, all threads, is shown beside it);
 * accuracy against the videos' truth, per variant (plain, each distractor
   alone, ``hard``, ``webcam`` and ``combined`` scenes drawn per video by
-  :func:`datasets.synthetic_video.draw_scene`): precision@20 px of the hand
+  :func:`datasets.synthetic_video.draw_scene`), every video with a look of
+  its own (``look="drawn"``: its own cup or box, whose template the locator
+  gets, skin tone, hand size, clothes, table, wall and light; also tabled by
+  object and skin tone): precision@20 px of the hand
   centre on the median and on the worst video, the object centre's median
   error, the share of videos whose grasp frame is within +-6 frames, and how
   many found no grasp;
@@ -40,7 +43,13 @@ import cv2
 import numpy as np
 
 from datasets._video_motion import MotionConfig
-from datasets.synthetic_video import VideoConfig, VideoTruth, object_template, simulate_video
+from datasets.synthetic_video import (
+    VideoConfig,
+    VideoTruth,
+    object_template,
+    simulate_video,
+    template_path,
+)
 from tracking.holt import HoltPredictor, fit_holt, one_step_predictions
 from tracking.kalman import KalmanPredictor, fit_kalman, kalman_one_step_predictions
 from tracking.video import TrackResult, track_video
@@ -109,9 +118,11 @@ def scores(result: TrackResult, truth: VideoTruth) -> tuple[float, float, int | 
     return precision, error, grasp
 
 
-def template_for(truth: VideoTruth) -> np.ndarray:
-    """The ``--object`` picture a user would take of this video's cup (never mirrored)."""
-    return object_template(VideoConfig(distractors=truth.distractors))
+def template_for(path: Path, truth: VideoTruth) -> np.ndarray:
+    """The ``--object`` picture a user would take of this video's object (never
+    mirrored): its own, written beside a video of a drawn look."""
+    own = cv2.imread(str(template_path(path)))
+    return own if own is not None else object_template(VideoConfig(distractors=truth.distractors))
 
 
 def render_accuracy_videos(folder: Path) -> list[tuple[str, Path, VideoTruth]]:
@@ -119,17 +130,25 @@ def render_accuracy_videos(folder: Path) -> list[tuple[str, Path, VideoTruth]]:
     videos: list[tuple[str, Path, VideoTruth]] = []
     for subject, task, grasp in PLAIN:
         path = folder / f"plain_{subject}_{task}_{grasp}.mp4"
-        videos.append(("plain", path, simulate_video(path, task, grasp, subject, 1, SEED)))
+        videos.append(("plain", path, simulate_video(path, task, grasp, subject, 1, SEED,
+                                                     VideoConfig(look="drawn"))))
     for variant, subject, task, grasp in SINGLE:
         path = folder / f"{variant}_{subject}.mp4"
-        truth = simulate_video(path, task, grasp, subject, 1, SEED, VideoConfig(variant=variant))
+        truth = simulate_video(path, task, grasp, subject, 1, SEED,
+                               VideoConfig(variant=variant, look="drawn"))
         videos.append((variant, path, truth))
     for variant, subject, task, grasp, trial in DRAWN:
         path = folder / f"{variant}_{subject}_{task}_{grasp}_{trial}.mp4"
         truth = simulate_video(path, task, grasp, subject, trial, SEED,
-                               VideoConfig(variant=variant))
+                               VideoConfig(variant=variant, look="drawn"))
         videos.append((variant, path, truth))
     return videos
+
+
+def look_group(truth: VideoTruth) -> tuple[str, str]:
+    """The video's object and skin tone, for the table by look."""
+    return (f"object {truth.object_kind}",
+            "skin darker (x0.55-0.8)" if truth.skin_lightness < 0.8 else "skin lighter (x0.8-1.1)")
 
 
 def accuracy(videos: list[tuple[str, Path, VideoTruth]]) -> None:
@@ -139,10 +158,18 @@ def accuracy(videos: list[tuple[str, Path, VideoTruth]]) -> None:
           "| grasp null | grasp errors |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     by_variant: dict[str, list[tuple[float, float, int | None]]] = {}
+    by_look: dict[str, list[tuple[float, float, int | None]]] = {}
     for variant, path, truth in videos:
-        result = track_video(path, template_bgr=template_for(truth))
-        by_variant.setdefault(variant, []).append(scores(result, truth))
-    for variant, rows in by_variant.items():
+        result = track_video(path, template_bgr=template_for(path, truth))
+        score = scores(result, truth)
+        by_variant.setdefault(variant, []).append(score)
+        for group in look_group(truth):
+            by_look.setdefault(group, []).append(score)
+    rows_of = list(by_variant.items()) + [("", [])] + sorted(by_look.items())
+    for variant, rows in rows_of:
+        if not rows:
+            print("| **every variant, by look** | | | | | | | | |")
+            continue
         precision = [r[0] for r in rows]
         found = [r[1] for r in rows if np.isfinite(r[1])]
         obj = f"{np.median(found):.2f}" if found else "-"

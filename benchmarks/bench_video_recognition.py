@@ -3,8 +3,10 @@
 Renders ``subjects x trials`` trials of every task x grasp pair with
 :func:`datasets.synthetic_video.simulate_video_dataset` (640 x 480, 30 fps,
 plain variant; ``--hard`` adds the four variants that stress the skin
-tracker), runs the camera path on each (:func:`prehension.pipeline.track_session`:
-skin from the face, CAMShift + Holt, SIFT object from ``object.png``), and
+tracker), every video with a look of its own by default (``--look drawn``: its
+own cup or box, skin tone, hand size, clothes, room and light), runs the
+camera path on each (:func:`prehension.pipeline.track_session`: skin from the
+face, CAMShift + Holt, SIFT object from that video's ``.object.png``), and
 cross-validates leave one subject out (:func:`prehension.evaluation.evaluate`,
 ``folds="subject"``) for ``task`` (pick-and-place / pick-and-lift) and
 ``grasp`` (top / side). Camera sessions use the ``period`` layout (7-frame
@@ -22,7 +24,8 @@ more without the kernel model of the step descriptors
 Issue 4 item 3 acceptance: accuracy >= 0.9 for each target on the plain variant.
 
 Run: ``.venv/bin/python -m benchmarks.bench_video_recognition [--subjects N]
-[--trials T] [--seed S] [--hard]`` (defaults 5 x 2, seed 0, plain only).
+[--trials T] [--seed S] [--hard] [--variant V] [--look fixed|drawn]`` (defaults
+5 x 2, seed 0, plain only, drawn looks).
 """
 
 from __future__ import annotations
@@ -40,8 +43,10 @@ from datasets.synthetic_video import (
     DISTRACTORS,
     OBJECT_TEMPLATE,
     VARIANTS,
+    VideoConfig,
     VideoTruth,
     simulate_video_dataset,
+    template_path,
     truth_path,
 )
 from fusion.recogniser import RecogniserConfig
@@ -73,6 +78,8 @@ class BenchConfig:
         Also render and evaluate the four single-distractor variants (False).
     extra : tuple of str
         Further variants to render and evaluate (``--variant webcam``).
+    look : str
+        ``"drawn"``: every video its own object, subject and room; ``"fixed"``.
     """
 
     subjects: int = 5
@@ -80,6 +87,7 @@ class BenchConfig:
     seed: int = 0
     hard: bool = False
     extra: tuple[str, ...] = ()
+    look: str = "drawn"
 
     @property
     def variants(self) -> tuple[str, ...]:
@@ -108,10 +116,14 @@ def render_and_track(config: BenchConfig, variant: str, folder: Path) -> Tracked
     """Render one variant's videos into ``folder`` and track each, with and without the object."""
     started = time.perf_counter()
     videos = simulate_video_dataset(folder, config.subjects, config.trials, config.seed,
-                                    variants=(variant,))
+                                    variants=(variant,), config=VideoConfig(look=config.look))
     rendered = time.perf_counter()
-    template = folder / OBJECT_TEMPLATE
-    sessions = [pipeline.track_session(v, object_image=template, labels=_labels(v))
+
+    def template(video: Path) -> Path:  # the video's own object, or the dataset's
+        own = template_path(video)
+        return own if own.is_file() else folder / OBJECT_TEMPLATE
+
+    sessions = [pipeline.track_session(v, object_image=template(v), labels=_labels(v))
                 for v in videos]
     tracked = time.perf_counter()
     bare = [pipeline.track_session(v, labels=_labels(v)) for v in videos]
@@ -177,6 +189,7 @@ def run(config: BenchConfig) -> dict[str, dict[str, float]]:
     """Render, track and evaluate every variant of ``config``; accuracy per variant and target."""
     print(f"Leave-one-subject-out `prehension.evaluation.evaluate` on "
           f"`simulate_video_dataset({config.subjects}, {config.trials}, seed={config.seed})` "
+          f"({config.look} looks) "
           f"videos tracked by `pipeline.track_session` (period layout: 7-frame periods, "
           f"2D curvature, grasp event). Early = accuracy on the first 20/40/60/80 % of each "
           f"test trial; 1-NN = Euclidean 1-NN on 100-point image trajectories of the same "
@@ -202,8 +215,11 @@ def main(argv: Sequence[str] = ()) -> None:
     parser.add_argument("--hard", action="store_true", help="also the four hard variants")
     parser.add_argument("--variant", action="append", default=[], choices=VARIANTS,
                         help="also this variant (repeatable), e.g. webcam or hard")
+    parser.add_argument("--look", choices=("drawn", "fixed"), default=BenchConfig.look,
+                        help="every video its own object, subject and room (drawn)")
     args = parser.parse_args(list(argv))
-    run(BenchConfig(args.subjects, args.trials, args.seed, args.hard, tuple(args.variant)))
+    run(BenchConfig(args.subjects, args.trials, args.seed, args.hard, tuple(args.variant),
+                    args.look))
 
 
 if __name__ == "__main__":
