@@ -121,8 +121,10 @@ def scores(result: TrackResult, truth: VideoTruth) -> tuple[float, float, int | 
 def template_for(path: Path, truth: VideoTruth) -> np.ndarray:
     """The ``--object`` picture a user would take of this video's object (never
     mirrored): its own, written beside a video of a drawn look."""
-    own = cv2.imread(str(template_path(path)))
-    return own if own is not None else object_template(VideoConfig(distractors=truth.distractors))
+    own = template_path(path)
+    if own.is_file():
+        return cv2.imread(str(own))
+    return object_template(VideoConfig(distractors=truth.distractors))
 
 
 def render_accuracy_videos(folder: Path) -> list[tuple[str, Path, VideoTruth]]:
