@@ -24,8 +24,8 @@ Renders labelled 640 x 480, 30 fps trials with :mod:`datasets.synthetic_video`
   whole process (start-up included) against a whole-process OpenCV decode of
   the same 16 s video, which should stay <= 3.0;
 
-Run as ``.venv/bin/python -m benchmarks.bench_track [process|speed|accuracy|predictors]``
-(default all four); prints markdown tables.
+Run as ``.venv/bin/python -m benchmarks.bench_track [process|speed|accuracy|predictors]
+[--look fixed]`` (default all four, drawn looks); prints markdown tables.
 """
 
 from __future__ import annotations
@@ -127,22 +127,22 @@ def template_for(path: Path, truth: VideoTruth) -> np.ndarray:
     return object_template(VideoConfig(distractors=truth.distractors))
 
 
-def render_accuracy_videos(folder: Path) -> list[tuple[str, Path, VideoTruth]]:
+def render_accuracy_videos(folder: Path, look: str = "drawn") -> list[tuple[str, Path, VideoTruth]]:
     """Every video the accuracy table scores, rendered into ``folder``."""
     videos: list[tuple[str, Path, VideoTruth]] = []
     for subject, task, grasp in PLAIN:
         path = folder / f"plain_{subject}_{task}_{grasp}.mp4"
         videos.append(("plain", path, simulate_video(path, task, grasp, subject, 1, SEED,
-                                                     VideoConfig(look="drawn"))))
+                                                     VideoConfig(look=look))))
     for variant, subject, task, grasp in SINGLE:
         path = folder / f"{variant}_{subject}.mp4"
         truth = simulate_video(path, task, grasp, subject, 1, SEED,
-                               VideoConfig(variant=variant, look="drawn"))
+                               VideoConfig(variant=variant, look=look))
         videos.append((variant, path, truth))
     for variant, subject, task, grasp, trial in DRAWN:
         path = folder / f"{variant}_{subject}_{task}_{grasp}_{trial}.mp4"
         truth = simulate_video(path, task, grasp, subject, trial, SEED,
-                               VideoConfig(variant=variant, look="drawn"))
+                               VideoConfig(variant=variant, look=look))
         videos.append((variant, path, truth))
     return videos
 
@@ -280,7 +280,8 @@ def predictors(videos: list[tuple[str, Path, VideoTruth]]) -> None:
     print(f"| Kalman CV | q={q:.3g} r={r:.3g} | {kalman_rms:.2f} | {kalman_us:.1f} |")
 
 
-def main(parts: tuple[str, ...] = ("process", "speed", "accuracy", "predictors")) -> None:
+def main(parts: tuple[str, ...] = ("process", "speed", "accuracy", "predictors"),
+         look: str = "drawn") -> None:
     with tempfile.TemporaryDirectory() as name:
         folder = Path(name)
         if "process" in parts:
@@ -288,7 +289,7 @@ def main(parts: tuple[str, ...] = ("process", "speed", "accuracy", "predictors")
             print()
         if not set(parts) - {"process"}:
             return
-        videos = render_accuracy_videos(folder)
+        videos = render_accuracy_videos(folder, look)
         if "speed" in parts:
             speed(folder, videos[0][1])
             print()
@@ -300,4 +301,10 @@ def main(parts: tuple[str, ...] = ("process", "speed", "accuracy", "predictors")
 
 
 if __name__ == "__main__":
-    main(tuple(sys.argv[1:]) or ("process", "speed", "accuracy", "predictors"))
+    args = sys.argv[1:]
+    chosen = "drawn"
+    if "--look" in args:
+        at = args.index("--look")
+        chosen = args[at + 1]
+        del args[at : at + 2]
+    main(tuple(args) or ("process", "speed", "accuracy", "predictors"), chosen)
