@@ -282,8 +282,13 @@ class ObjectLocator:
 
         The same unchanged file (path, size and modification time) gives the
         same locator within a process: ``track`` checks the template before
-        the run and uses it in the run, and its keypoints at every template
-        size cost tens of milliseconds.
+        the run and uses it in the run, and ``classify`` / ``evaluate`` of N
+        videos with one ``--object`` build it once instead of N times. It
+        pays: building it (SIFT on the template at every size and blur) took
+        87 ms against 0.02 ms from the cache, 5.5 % of ``track_video`` on a
+        16 s video in the same process (load 4.5; ``benchmarks/RESULTS.md``).
+        A locator holds OpenCV objects that cannot be pickled, so the jobs of
+        ``--jobs`` carry the path and each process builds its own.
 
         Raises
         ------
