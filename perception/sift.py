@@ -77,6 +77,11 @@ class SiftConfig:
     max_corner_cos : float
         Largest |cos| of an interior angle of the quadrilateral (0.7: every
         angle within 45-135 degrees), bounding skew.
+    upright : bool
+        The template must not be seen upside down, its top within 45 degrees
+        of straight down (True): an object on a desk is not, while a print of symmetric
+        letters and a barcode matches its own mirror image turned upside down
+        (a mirrored view) with as many inliers as the right outline.
     coarse_scale : float
         A whole-frame search first runs SIFT on the frame scaled by this
         (0.5: a quarter of the pixels, 3-4x cheaper), which finds too few
@@ -111,6 +116,7 @@ class SiftConfig:
     max_area_ratio: float = 16.0
     max_side_ratio: float = 3.0
     max_corner_cos: float = 0.7
+    upright: bool = True
     coarse_scale: float = 0.5
     coarse_ratio: float = 0.8
     coarse_min_inliers: int = 5
@@ -200,6 +206,9 @@ def _plausible(corners: np.ndarray, template_area: float, config: SiftConfig) ->
         return False
     incoming = -np.roll(edges, 1, axis=0)
     cosines = np.sum(edges * incoming, axis=1) / (lengths * np.roll(lengths, 1))
+    up = corners[0] + corners[1] - corners[2] - corners[3]  # bottom to top, x2
+    if config.upright and up[1] > np.sqrt(0.5) * float(np.hypot(*up)):
+        return False  # upside down: its top within 45 degrees of straight down
     return bool(np.abs(cosines).max() <= config.max_corner_cos)
 
 

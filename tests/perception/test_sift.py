@@ -73,6 +73,18 @@ def test_finds_the_cup_under_rotation_and_scale(cup, angle, scale):
     assert found.homography.shape == (3, 3)
 
 
+def test_an_object_seen_upside_down_is_refused_unless_allowed(cup):
+    # a print of symmetric letters and a barcode matches its mirror image
+    # turned upside down: an object on a desk is never seen so
+    scene = textured_scene(np.random.default_rng(5))
+    affine = paste_similarity(scene, cup, 180.0, 0.6, (360.0, 250.0))
+    assert ObjectLocator(cup, SiftConfig(mirrored=False)).locate(scene) is None
+    found = ObjectLocator(cup, SiftConfig(upright=False, mirrored=False)).locate(scene)
+    h, w = cup.shape[:2]
+    assert found is not None
+    assert np.hypot(*(found.center - affine @ np.array([w / 2, h / 2, 1.0]))) < 3.0
+
+
 def test_roi_results_are_in_frame_pixels(cup):
     scene = textured_scene(np.random.default_rng(7))
     affine = paste_similarity(scene, cup, 10.0, 0.5, (450.0, 300.0))
