@@ -38,6 +38,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from datasets.session import Session
 from datasets.synthetic_video import (
     DISTRACTORS,
@@ -105,6 +107,7 @@ class Tracked:
     render_s: float
     track_s: float
     track_no_object_s: float
+    untracked: int = 0
 
 
 def _labels(video: Path) -> dict[str, str]:
@@ -129,8 +132,18 @@ def render_and_track(config: BenchConfig, variant: str, folder: Path) -> Tracked
     bare = [pipeline.track_session(v, labels=_labels(v)) for v in videos]
     done = time.perf_counter()
     frames = sum(s.camera.samples for s in sessions if s.camera is not None)
-    return Tracked(variant, sessions, bare, frames, rendered - started, tracked - rendered,
-                   done - tracked)
+    # a video whose hand was never found cannot be classified: left out of
+    # the folds and counted as wrong (report)
+    kept = [i for i, s in enumerate(sessions) if _positions(s) >= 2 and _positions(bare[i]) >= 2]
+    return Tracked(variant, [sessions[i] for i in kept], [bare[i] for i in kept], frames,
+                   rendered - started, tracked - rendered, done - tracked,
+                   untracked=len(sessions) - len(kept))
+
+
+def _positions(session: Session) -> int:
+    """Frames of a camera session with a hand position."""
+    camera = session.camera
+    return 0 if camera is None else int(np.isfinite(camera.center).all(axis=1).sum())
 
 
 def _early_cells(evaluation: Evaluation) -> list[str]:
@@ -141,7 +154,12 @@ def _early_cells(evaluation: Evaluation) -> list[str]:
 def report(tracked: Tracked) -> dict[str, float]:
     """Print one variant's tables; the accuracy of each target (with the object)."""
     n = len(tracked.sessions)
-    print(f"\n### {tracked.variant}: {n} videos, {tracked.frames} frames\n")
+    total = n + tracked.untracked
+    print(f"\n### {tracked.variant}: {total} videos, {tracked.frames} frames\n")
+    if tracked.untracked:
+        print(f"{tracked.untracked} of the {total} videos hold fewer than 2 hand positions "
+              f"(the hand never found, with or without the object): left out of the folds, "
+              f"and counted as errors in the accuracy over every video below.\n")
     evaluations: dict[tuple[str, str], Evaluation] = {}
     timings: dict[tuple[str, str], float] = {}
     rows = (("--object", tracked.sessions, None),
@@ -182,7 +200,12 @@ def report(tracked: Tracked) -> dict[str, float]:
           f"| {tracked.track_s:.1f} ({tracked.track_s * per_frame:.1f} ms/frame) "
           f"| {tracked.track_no_object_s:.1f} | "
           + " | ".join(f"{s:.1f}" for s in timings.values()) + " |")
-    return {target: evaluations[target, "--object"].accuracy for target in TARGETS}
+    # over every video: an untracked one is an error
+    overall = {target: evaluations[target, "--object"].accuracy * n / total for target in TARGETS}
+    if tracked.untracked:
+        print("\nAccuracy over every video (untracked ones wrong), --object: "
+              + ", ".join(f"{t} {a:.3f}" for t, a in overall.items()))
+    return overall
 
 
 def run(config: BenchConfig) -> dict[str, dict[str, float]]:
