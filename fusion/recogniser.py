@@ -9,6 +9,9 @@ One :class:`TaskRecogniser` learns, for one target (``task`` or ``grasp``),
 * optionally the state model (:mod:`fusion.neighbours`), ``state``: the
   nearest training states of the motion at each step's end, learned from
   the training trials' prefixes of every length;
+* optionally its discriminative counterpart (:mod:`fusion.logistic`),
+  ``logistic``: a logistic regression of the class on the same states and the
+  hand's displacement from where it started;
 
 and fuses them step by step, either
 
@@ -37,6 +40,7 @@ from fusion.bayes import DEFAULT_MIN_PROBABILITY, RecursiveBayes, decision_step,
 from fusion.entropy import entropy_weights, fuse
 from fusion.errors import FusionError, ModelMismatchError, NotFittedError
 from fusion.kernel import KernelSequenceModel
+from fusion.logistic import StateLogistic
 from fusion.neighbours import StateNeighbours
 from fusion.recognition import Recognition, StepPosterior
 from fusion.tables import UPDATES, LearningTable
@@ -72,6 +76,9 @@ class Steps(Protocol):
     def descriptors(self) -> np.ndarray: ...
 
     @property
+    def displacement(self) -> np.ndarray: ...
+
+    @property
     def sequence(self) -> np.ndarray: ...
 
     @property
@@ -101,6 +108,12 @@ class RecogniserConfig:
         Add the kernel sequence model over the step descriptors.
     neighbours : bool, default True
         Add the state model (:class:`fusion.neighbours.StateNeighbours`).
+    logistic : bool, default True
+        Add the logistic state model (:class:`fusion.logistic.StateLogistic`).
+        Measured on the real cut files, leaving one user out
+        (``benchmarks/RESULTS.md``, "Online recognition"): 0.906 / 0.948 / 0.985
+        / 0.994 / 0.991 without it, 0.921 / 0.961 / 0.991 / 0.997 / 0.997 with it
+        at 20 / 40 / 60 / 80 / 100 % of each file (library level).
     fusion : str, default "joint"
         ``joint`` (003 eq. 5) or ``entropy`` (000 eq. 23).
     threshold : float, default 0.7
@@ -143,6 +156,7 @@ class RecogniserConfig:
     laplace: float = 1.0
     kernel: bool = True
     neighbours: bool = True
+    logistic: bool = True
     fusion: str = "joint"
     threshold: float = 0.7
     min_probability: float = 0.0
@@ -157,9 +171,9 @@ class RecogniserConfig:
 def paper_config() -> RecogniserConfig:
     """The papers' choices (``--method paper``)."""
     return RecogniserConfig(method="paper", families=PAPER_FAMILIES, update="dominant",
-                            kernel=False, neighbours=False, fusion="entropy", select_models=False,
-                            calibrate=False, min_probability=DEFAULT_MIN_PROBABILITY,
-                            shrink=False)
+                            kernel=False, neighbours=False, logistic=False, fusion="entropy",
+                            select_models=False, calibrate=False,
+                            min_probability=DEFAULT_MIN_PROBABILITY, shrink=False)
 
 
 def _pad(values: Sequence[np.ndarray], n_steps: int, hold_last: bool) -> np.ndarray:
@@ -201,6 +215,8 @@ class TaskRecogniser:
         The ``trajectory`` model (with ``config.kernel``).
     neighbours_ : StateNeighbours or None
         The ``state`` model (with ``config.neighbours``).
+    logistic_ : StateLogistic or None
+        The ``logistic`` model (with ``config.logistic``).
     weights_ : dict of str to float
         Entropy weights of the models (000 eq. 22), from internal cross-validation.
     validation_accuracy_ : dict of str to float
@@ -292,7 +308,7 @@ class TaskRecogniser:
         shared = set.intersection(*(set(t.counts) for t in trials))
         wanted = cfg.families if cfg.families is not None else tuple(sorted(shared))
         families = tuple(f for f in wanted if f in shared)
-        if not families and not cfg.kernel and not cfg.neighbours:
+        if not families and not (cfg.kernel or cfg.neighbours or cfg.logistic):
             raise FusionError("features: no feature family is present in every training trial")
         self.families_ = families
         self.n_steps_ = int(max(len(t.names) for t in trials))
@@ -308,16 +324,23 @@ class TaskRecogniser:
             if cfg.kernel else None
         )
         states = [t.descriptors for t in trials]
+        moved = [t.displacement for t in trials]
         state_labels = [y for t, y in zip(trials, names, strict=True) for _ in range(len(t.names))]
         for cuts, y in zip(prefixes or [], names, strict=False):
             # the states of the steps in progress: the motion at any moment
             for cut in cuts:
                 partial = ~np.asarray(cut.is_complete)
                 states.append(cut.descriptors[partial])
+                moved.append(cut.displacement[partial])
                 state_labels.extend([y] * int(partial.sum()))
         self.neighbours_ = (
             StateNeighbours().fit(np.concatenate(states), state_labels)
             if cfg.neighbours else None
+        )
+        self.logistic_ = (
+            StateLogistic().fit(np.column_stack([np.concatenate(states), np.concatenate(moved)]),
+                                state_labels)
+            if cfg.logistic else None
         )
 
     def _validation(
@@ -377,7 +400,8 @@ class TaskRecogniser:
     def model_names(self) -> tuple[str, ...]:
         self._check()
         return (self.families_ + (("trajectory",) if self.kernel_ is not None else ())
-                + (("state",) if self.neighbours_ is not None else ()))
+                + (("state",) if self.neighbours_ is not None else ())
+                + (("logistic",) if self.logistic_ is not None else ()))
 
     def _check(self) -> None:
         if not hasattr(self, "tables_"):
@@ -404,6 +428,10 @@ class TaskRecogniser:
             # the recursion sums the increments: after step i it holds log p(s_i | c)
             levels = self.neighbours_.log_likelihood(trial.descriptors)
             out["state"] = [levels[i] - levels[i - 1] if i else levels[0] for i in range(k)]
+        if self.logistic_ is not None:
+            levels = self.logistic_.log_likelihood(
+                np.column_stack([trial.descriptors, trial.displacement]))
+            out["logistic"] = [levels[i] - levels[i - 1] if i else levels[0] for i in range(k)]
         return out
 
     def _run_models(
@@ -489,6 +517,7 @@ class TaskRecogniser:
             "tables": {f: t.to_dict() for f, t in self.tables_.items()},
             "kernel": self.kernel_.to_dict() if self.kernel_ is not None else None,
             "neighbours": self.neighbours_.to_dict() if self.neighbours_ is not None else None,
+            "logistic": self.logistic_.to_dict() if self.logistic_ is not None else None,
             "weights": self.weights_,
             "validation_accuracy": self.validation_accuracy_,
             "majority_rate": self.majority_rate_,
@@ -551,6 +580,15 @@ class TaskRecogniser:
             model.neighbours_ = neighbours
         if model.neighbours_ is not None and not config.neighbours:
             fields.fail("neighbours", "null (config.neighbours is false)", "an object")
+        model.logistic_ = None
+        if config.logistic or not fields.is_null("logistic"):
+            logistic = StateLogistic.from_dict(fields.raw("logistic"), source,
+                                               fields.path("logistic"))
+            fields.sub("logistic").same("classes", logistic.classes_, classes,
+                                        "the recogniser's classes")
+            model.logistic_ = logistic
+        if model.logistic_ is not None and not config.logistic:
+            fields.fail("logistic", "null (config.logistic is false)", "an object")
         names = model.model_names()
         if not names:
             fields.fail("families", "at least one model (a family, kernel or neighbours)",
@@ -579,6 +617,7 @@ def _config_from_fields(fields: Fields, n_classes: int) -> RecogniserConfig:
         laplace=fields.number("laplace", 0, low_open=True),
         kernel=fields.flag("kernel"),
         neighbours=fields.flag("neighbours"),
+        logistic=fields.flag("logistic"),
         fusion=fields.text("fusion", FUSIONS),
         threshold=fields.number("threshold", 0, 1),
         min_probability=_min_probability(fields, n_classes),

@@ -98,6 +98,10 @@ __all__ = [
     "extract_prefixes", "extract_steps", "family_sizes", "hand_trajectory", "resolve_layout",
 ]
 
+#: The hand's position and its start among the descriptors (:attr:`StepFeatures.displacement`).
+_POSITION = [DESCRIPTOR_NAMES.index(n) for n in ("x", "y", "z")]
+_START = [DESCRIPTOR_NAMES.index(n) for n in ("start_x", "start_y", "start_z")]
+
 #: Step layouts, see the module docstring.
 STEP_LAYOUTS = ("auto", "period", "phases", "slices")
 
@@ -243,6 +247,14 @@ class StepFeatures:
         if self.complete is None:
             return np.ones(len(self.names), dtype=bool)
         return self.complete
+
+    @property
+    def displacement(self) -> np.ndarray:
+        """Where the hand is at each step's end relative to where it started, and
+        how far that is: shape (k, 4), the metres (pixels) of :data:`DESCRIPTOR_NAMES`."""
+        here = self.descriptors[:, _POSITION]
+        moved = here - self.descriptors[:, _START]
+        return np.column_stack([moved, np.linalg.norm(moved, axis=1)])
 
     @property
     def sequence(self) -> np.ndarray:

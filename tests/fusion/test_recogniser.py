@@ -121,7 +121,8 @@ def test_online_prefix_matches_the_full_run_so_far(
 
 
 def test_joint_fusion_of_one_model_is_that_models_recursion(split: Split) -> None:
-    config = RecogniserConfig(families=("orientation",), kernel=False, neighbours=False)
+    config = RecogniserConfig(families=("orientation",), kernel=False, neighbours=False,
+                              logistic=False)
     model = TaskRecogniser("grasp", config).fit(split.train, split.train_labels["grasp"])
     assert model.used_ == ("orientation",)
     for features in split.test[:4]:
@@ -256,7 +257,8 @@ def test_classify_before_fit_raises(split: Split) -> None:
 
 
 def test_trial_without_the_models_features_raises(split: Split) -> None:
-    config = RecogniserConfig(families=("orientation",), kernel=False, neighbours=False)
+    config = RecogniserConfig(families=("orientation",), kernel=False, neighbours=False,
+                              logistic=False)
     model = TaskRecogniser("task", config).fit(split.train, split.train_labels["task"])
     bare = StepFeatures("period", split.test[0].names, split.test[0].t_end, {},
                         split.test[0].descriptors)

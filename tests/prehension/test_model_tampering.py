@@ -29,9 +29,10 @@ from prehension import pipeline
 from tests.prehension._cli import assert_one_line_error, run
 
 #: Where -1 is a coordinate like any other (standardised descriptors, their
-#: means, the palm axis): a valid, different model.
+#: means, the logistic model's weights, the palm axis): a valid, different model.
 FREE_NUMBERS = ("recogniser.kernel.mean", "recogniser.kernel.references",
                 "recogniser.neighbours.mean", "recogniser.neighbours.states",
+                "recogniser.logistic.mean", "recogniser.logistic.coef",
                 "step_config.wrist_palm_axis")
 
 Path_ = tuple[str | int, ...]
