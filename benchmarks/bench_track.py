@@ -22,7 +22,7 @@ Renders labelled 640 x 480, 30 fps trials with :mod:`datasets.synthetic_video`
 
 * the user's command: ``prehension track VIDEO --object IMAGE --json`` as a
   whole process (start-up included) against a whole-process OpenCV decode of
-  the same 16 s video, which should stay <= 3.0;
+  the same 16 s video, which should stay <= 3.0 (wall; the CPU-time ratio beside it);
 
 Run as ``.venv/bin/python -m benchmarks.bench_track [process|speed|accuracy|predictors]
 [--look fixed]`` (default all four, drawn looks); prints markdown tables.
@@ -31,6 +31,7 @@ Run as ``.venv/bin/python -m benchmarks.bench_track [process|speed|accuracy|pred
 from __future__ import annotations
 
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -227,8 +228,8 @@ def whole_process(folder: Path) -> None:
 
     A 16 s pick-and-place (every phase 4x its nominal duration), 640 x 480 at
     30 fps: the user's command, start-up included, against ``python -c`` that
-    imports cv2 and reads every frame of the same file; best of 3 each,
-    alternated.
+    imports cv2 and reads every frame of the same file; best of 5 each,
+    alternated; wall and CPU time (user + system of the child process).
     """
     slow = MotionConfig(**{k: 4 * v for k, v in vars(MotionConfig()).items()
                            if k.endswith("_s")})
@@ -247,21 +248,29 @@ def whole_process(folder: Path) -> None:
     env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     env["PYTHONPYCACHEPREFIX"] = str(folder / "pycache")
 
-    def run(command: list[str]) -> float:
+    def run(command: list[str]) -> tuple[float, float]:
+        """Wall and CPU time (user + system, the child process), s."""
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
         subprocess.run(command, check=True, stdout=subprocess.DEVNULL, env=env)
-        return time.perf_counter() - start
+        wall = time.perf_counter() - start
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
     run(decode), run(track)  # the bytecode written once
-    best = {"track": float("inf"), "decode": float("inf")}
-    for _ in range(3):
-        best["decode"] = min(best["decode"], run(decode))
-        best["track"] = min(best["track"], run(track))
+    best = {name: [float("inf"), float("inf")] for name in ("track", "decode")}
+    for _ in range(5):
+        for name, command in (("decode", decode), ("track", track)):
+            wall, cpu = run(command)
+            best[name] = [min(best[name][0], wall), min(best[name][1], cpu)]
+    # on a shared machine the CPU ratio (what each process itself spent) is
+    # less disturbed by other jobs than the wall ratio
     print("| video | frames | decode process s | track process s | ratio (<= 3.0) "
-          "| load (1 min) |")
-    print("| --- | --- | --- | --- | --- | --- |")
-    print(f"| {video.name} | {truth.frames} | {best['decode']:.2f} | {best['track']:.2f} "
-          f"| {best['track'] / best['decode']:.2f} | {os.getloadavg()[0]:.2f} |")
+          "| CPU ratio | load (1 min) |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
+    print(f"| {video.name} | {truth.frames} | {best['decode'][0]:.2f} | {best['track'][0]:.2f} "
+          f"| {best['track'][0] / best['decode'][0]:.2f} "
+          f"| {best['track'][1] / best['decode'][1]:.2f} | {os.getloadavg()[0]:.2f} |")
 
 
 def predictors(videos: list[tuple[str, Path, VideoTruth]]) -> None:
