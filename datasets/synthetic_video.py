@@ -24,6 +24,12 @@ arm entering from the bottom or from the side, the hand moving from frame 0 or
 resting first, auto-exposure and white-balance drift, softness, stronger
 noise and JPEG compression. ``combined`` draws both at once: a ``hard``
 scene filmed under ``webcam`` conditions.
+
+``look="drawn"`` (:func:`draw_look`) gives every video a look of its own, in
+any variant: its own object (the cup recoloured and stretched, or a printed
+box; its template written beside the video), the subject's skin tone and
+hand size, clothes, table, wall and light. The default ``fixed`` look is the
+one shipped photograph set, so that tests see the same pixels.
 """
 
 from __future__ import annotations
