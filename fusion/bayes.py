@@ -11,7 +11,6 @@ papers).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -129,28 +128,6 @@ def decision_step(history: np.ndarray, threshold: float = DEFAULT_THRESHOLD) -> 
     return int(bad[-1]) + 2 if bad.size else 1
 
 
-@dataclass(frozen=True)
-class Step:
-    """One step of an online classification.
-
-    Attributes
-    ----------
-    step : int
-        1-based step number.
-    posterior : ndarray, shape (n_classes,)
-        Posterior after this step.
-    phase : str or None
-        Name of the action phase of the step, when steps are phases.
-    t_end : float or None
-        End time of the step in seconds from the session start, when known.
-    """
-
-    step: int
-    posterior: np.ndarray
-    phase: str | None = None
-    t_end: float | None = None
-
-
 class RecursiveBayes:
     """Online classifier: multiplicative update of beliefs (000 eq. 19-20, 001 eq. 7).
 
@@ -172,8 +149,6 @@ class RecursiveBayes:
         Current belief (the prior before the first update).
     history : list of ndarray
         Posterior after each step.
-    steps : list of Step
-        The same, as records carrying the phase name and end time.
 
     Examples
     --------
@@ -221,15 +196,8 @@ class RecursiveBayes:
         """Forget all evidence: back to the prior, empty history."""
         self.posterior = self.prior.copy()
         self.history: list[np.ndarray] = []
-        self.steps: list[Step] = []
 
-    def update(
-        self,
-        log_likelihood: np.ndarray | None,
-        *,
-        phase: str | None = None,
-        t_end: float | None = None,
-    ) -> np.ndarray:
+    def update(self, log_likelihood: np.ndarray | None) -> np.ndarray:
         """Fold one step's evidence into the belief.
 
         Parameters
@@ -238,10 +206,6 @@ class RecursiveBayes:
             ``log P(observation | class)`` for this step (any additive
             constant). None means no evidence: the step is recorded with the
             posterior unchanged.
-        phase : str, optional
-            Action phase name stored in the step record.
-        t_end : float, optional
-            End time of the step in seconds, stored in the step record.
 
         Returns
         -------
@@ -275,7 +239,6 @@ class RecursiveBayes:
                 posterior /= posterior.sum()
             self.posterior = posterior
         self.history.append(self.posterior.copy())
-        self.steps.append(Step(len(self.history), self.posterior.copy(), phase, t_end))
         return self.posterior.copy()
 
     @property

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from fusion.bayes import RecursiveBayes, Step, decision_step, logsumexp
+from fusion.bayes import RecursiveBayes, decision_step, logsumexp
 from fusion.errors import FusionError
 
 
@@ -31,10 +31,8 @@ def test_prior_and_none_update():
     np.testing.assert_allclose(bayes.posterior, [0.75, 0.25])
     # 0.75*0.5 : 0.25*1.0 = 0.375 : 0.25 -> 0.6, 0.4
     np.testing.assert_allclose(bayes.update(np.log([0.5, 1.0])), [0.6, 0.4])
-    np.testing.assert_allclose(bayes.update(None, phase="load"), [0.6, 0.4])
+    np.testing.assert_allclose(bayes.update(None), [0.6, 0.4])
     assert len(bayes.history) == 2
-    assert bayes.steps[-1].step == 2 and bayes.steps[-1].phase == "load"
-    assert isinstance(bayes.steps[0], Step)
 
 
 def test_floor_keeps_a_class_recoverable():
