@@ -14,8 +14,7 @@ forecast as ``P = L + T`` and the residual ``y = Y - P``, the level update is
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -144,16 +143,12 @@ def one_step_predictions(series: np.ndarray, alpha: float, beta: float) -> np.nd
     return out.reshape(y.shape)
 
 
-@dataclass(frozen=True)
-class HoltFit:
+class HoltFit(NamedTuple):
     """The (alpha, beta) of minimum one-step MSE and that MSE (px² per step)."""
 
     alpha: float
     beta: float
     mse: float
-
-    def __iter__(self) -> Iterator[float]:
-        return iter((self.alpha, self.beta, self.mse))
 
 
 def fit_holt(

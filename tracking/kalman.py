@@ -9,8 +9,7 @@ are directly comparable (benchmarks/bench_track.py).
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from filterpy.common import Q_discrete_white_noise
@@ -125,16 +124,12 @@ def kalman_one_step_predictions(
     return out
 
 
-@dataclass(frozen=True)
-class KalmanFit:
+class KalmanFit(NamedTuple):
     """The noise variances of minimum one-step MSE and that MSE (px² per step)."""
 
     process_noise: float
     measurement_noise: float
     mse: float
-
-    def __iter__(self) -> Iterator[float]:
-        return iter((self.process_noise, self.measurement_noise, self.mse))
 
 
 def fit_kalman(
