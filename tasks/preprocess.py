@@ -21,7 +21,7 @@ from tasks._checks import check_length, check_points
 from tasks.errors import TaskError
 
 #: Rescaling modes of :func:`rescale_transform`.
-RESCALE_MODES = ("per-axis", "uniform", "none")
+RESCALE_MODES = ("per-axis", "uniform")
 
 #: Trajectories may be 2-D (image plane) or 3-D (tracker).
 _DIMS = (2, 3)
@@ -43,20 +43,19 @@ def rescale_transform(
     Parameters
     ----------
     points : ndarray, shape (n, d), d in {2, 3}
-    mode : {"per-axis", "uniform", "none"}
+    mode : {"per-axis", "uniform"}
         ``"per-axis"``: every axis to [0, size] (000 eq. 1); ``"uniform"``: one
-        factor for all axes (keeps the shape); ``"none"``: keep the units.
+        factor for all axes (keeps the shape).
     size : float
         The new extent.
 
     Returns
     -------
     offset : ndarray, shape (d,)
-        The per-axis minimum (zeros for ``"none"``).
+        The per-axis minimum.
     scale : ndarray, shape (d,)
         ``size / range`` per axis (0 for an axis of zero range) for
-        ``"per-axis"``, one factor ``size / largest range`` for ``"uniform"``,
-        ones for ``"none"``.
+        ``"per-axis"``, one factor ``size / largest range`` for ``"uniform"``.
 
     Raises
     ------
@@ -67,8 +66,6 @@ def rescale_transform(
     check_length(points, 1, "points", "rescaling")
     if mode not in RESCALE_MODES:
         raise TaskError(f"mode: expected one of {RESCALE_MODES}, got {mode!r}")
-    if mode == "none":
-        return np.zeros(points.shape[1]), np.ones(points.shape[1])
     low = points.min(axis=0)
     extent = points.max(axis=0) - low
     if mode == "uniform":

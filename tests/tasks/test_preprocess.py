@@ -38,17 +38,15 @@ def test_rescale_uniform_keeps_the_shape() -> None:
 def test_rescale_transform_maps_the_object_like_the_trajectory() -> None:
     rng = np.random.default_rng(1)
     points = rng.normal(size=(30, 3))
-    modes: tuple[Literal["per-axis", "uniform", "none"], ...] = ("per-axis", "uniform", "none")
+    modes: tuple[Literal["per-axis", "uniform"], ...] = ("per-axis", "uniform")
     for mode in modes:
         offset, scale = rescale_transform(points, mode)
         scaled = (points - offset) * scale
         extent = np.ptp(points, axis=0)
         if mode == "per-axis":
             np.testing.assert_allclose(np.ptp(scaled, axis=0), 1.0)
-        elif mode == "uniform":
-            np.testing.assert_allclose(np.ptp(scaled, axis=0), extent / extent.max())
         else:
-            np.testing.assert_array_equal(scaled, points)
+            np.testing.assert_allclose(np.ptp(scaled, axis=0), extent / extent.max())
     with pytest.raises(TaskError, match="mode: expected one of"):
         rescale_transform(points, "log")
 
