@@ -36,16 +36,12 @@ def check_points(points: np.ndarray, name: str = "points") -> np.ndarray:
     return array
 
 
-def resample(
-    t: np.ndarray | None, points: np.ndarray, n_points: int = DEFAULT_POINTS
-) -> np.ndarray:
-    """Linear resampling of a trajectory to ``n_points`` evenly spaced instants.
+def resample(points: np.ndarray, n_points: int = DEFAULT_POINTS) -> np.ndarray:
+    """Linear resampling of a trajectory to ``n_points`` by sample index, as the peers
+    did (for a constant-rate recording the same as by time).
 
     Parameters
     ----------
-    t : ndarray, shape (n,), seconds, or None
-        Sample times (increasing). None resamples by sample index, as the peers
-        did; for a constant-rate recording both agree.
     points : ndarray, shape (n, d)
         Positions (any unit).
     n_points : int, default 100
@@ -58,20 +54,12 @@ def resample(
     Raises
     ------
     FusionError
-        If ``points`` has fewer than 2 rows, ``t`` does not match or does not
-        increase, or ``n_points < 2``.
+        If ``points`` has fewer than 2 rows, or ``n_points < 2``.
     """
     array = check_points(points)
     if n_points < 2:
         raise FusionError(f"n_points: expected at least 2, got {n_points}")
-    if t is None:
-        source = np.arange(array.shape[0], dtype=np.float64)
-    else:
-        source = np.asarray(t, dtype=np.float64)
-        if source.shape != (array.shape[0],):
-            raise FusionError(f"t: expected shape ({array.shape[0]},), got {source.shape}")
-        if not np.all(np.diff(source) > 0):
-            raise FusionError("t: expected strictly increasing times")
+    source = np.arange(array.shape[0], dtype=np.float64)
     target = np.linspace(source[0], source[-1], n_points)
     return np.stack([np.interp(target, source, array[:, k]) for k in range(array.shape[1])], axis=1)
 
@@ -143,7 +131,7 @@ class NearestNeighbour:
         self.n_points = n_points
 
     def _prepare(self, trajectories: Sequence[np.ndarray], name: str) -> np.ndarray:
-        prepared = [resample(None, check_points(points, f"{name}[{k}]"), self.n_points)
+        prepared = [resample(check_points(points, f"{name}[{k}]"), self.n_points)
                     for k, points in enumerate(trajectories)]
         if not prepared:
             raise FusionError(f"{name}: expected at least one trajectory")

@@ -15,11 +15,9 @@ def test_euclidean_distance_is_that_of_the_stacked_points():
     assert euclidean_distances(a, b)[0, 0] == pytest.approx(np.linalg.norm(a - b))
 
 
-def test_resample_by_index_and_by_time():
+def test_resample_by_index():
     points = np.array([[0.0, 0, 0], [1, 2, 0], [2, 4, 0]])
-    np.testing.assert_allclose(resample(None, points, 5)[:, 1], [0, 1, 2, 3, 4])
-    uneven = resample(np.array([0.0, 0.1, 1.0]), points, 3)
-    np.testing.assert_allclose(uneven[1], [1 + 0.4 / 0.9, 2 + 0.8 / 0.9, 0])
+    np.testing.assert_allclose(resample(points, 5)[:, 1], [0, 1, 2, 3, 4])
 
 
 def test_nearest_neighbour_separates_two_shapes():
@@ -51,8 +49,8 @@ def test_errors():
         model.predict([np.zeros((5, 3)), np.zeros((1, 3))])
     with pytest.raises(FusionError, match="one label per trajectory"):
         NearestNeighbour().fit([np.zeros((5, 3))], ["a", "b"])
-    with pytest.raises(FusionError, match="strictly increasing"):
-        resample(np.array([0.0, 0.0, 1.0]), np.zeros((3, 3)))
+    with pytest.raises(FusionError, match="n_points: expected at least 2"):
+        resample(np.zeros((3, 3)), 1)
 
 
 def load_polhemus(root):
