@@ -33,9 +33,8 @@ class TrackConfig:
     Attributes
     ----------
     predictor : str
-        ``"holt"`` (002) or ``"kalman"`` (constant velocity).
-    kalman_process_noise, kalman_measurement_noise : float
-        Kalman variances, px²/frame⁴ and px².
+        ``"holt"`` (002) or ``"kalman"`` (constant velocity, with the variances
+        of :mod:`tracking.kalman`).
     grasp : GraspConfig
         The grasp rule (:func:`tasks.grasp_event.grasp_frame`).
     object_watch : ObjectWatchConfig
@@ -68,8 +67,6 @@ class TrackConfig:
     """
 
     predictor: str = "holt"
-    kalman_process_noise: float = 1.0
-    kalman_measurement_noise: float = 4.0
     grasp: GraspConfig = field(default_factory=GraspConfig)
     object_watch: ObjectWatchConfig = field(default_factory=ObjectWatchConfig)
     skin_object_fraction: float = 0.2
@@ -99,11 +96,10 @@ class TrackConfig:
         """A fresh predictor of the configured kind, for positions in px times ``scale``."""
         if self.predictor == "kalman":
             # filterpy imports scipy.stats (0.6-0.8 s): only when Kalman is chosen
-            from tracking.kalman import KalmanPredictor
+            from tracking.kalman import MEASUREMENT_NOISE, PROCESS_NOISE, KalmanPredictor
 
             # both variances are in px squared
-            return KalmanPredictor(self.kalman_process_noise * scale**2,
-                                   self.kalman_measurement_noise * scale**2)
+            return KalmanPredictor(PROCESS_NOISE * scale**2, MEASUREMENT_NOISE * scale**2)
         return HoltPredictor()  # its defaults: the one Holt setting of the project
 
 

@@ -19,6 +19,8 @@ from tracking.errors import NoMeasurementYet
 
 #: Process-noise variances (px²/frame⁴) :func:`fit_kalman` tries, with r fixed.
 DEFAULT_Q_GRID = tuple(float(v) for v in np.logspace(-2, 3, 21))
+#: Default variances: process noise (px²/frame⁴) and measurement noise (px²).
+PROCESS_NOISE, MEASUREMENT_NOISE = 1.0, 4.0
 
 
 class KalmanPredictor:
@@ -41,8 +43,8 @@ class KalmanPredictor:
 
     def __init__(
         self,
-        process_noise: float = 1.0,
-        measurement_noise: float = 4.0,
+        process_noise: float = PROCESS_NOISE,
+        measurement_noise: float = MEASUREMENT_NOISE,
         initial_velocity_var: float = 100.0,
     ) -> None:
         for name, value in (
@@ -135,7 +137,7 @@ class KalmanFit(NamedTuple):
 def fit_kalman(
     series: np.ndarray | list[np.ndarray],
     q_grid: tuple[float, ...] = DEFAULT_Q_GRID,
-    measurement_noise: float = 4.0,
+    measurement_noise: float = MEASUREMENT_NOISE,
 ) -> KalmanFit:
     """Choose the process noise by minimum one-step-ahead MSE, like :func:`fit_holt`.
 
