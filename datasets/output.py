@@ -419,16 +419,25 @@ class OutputPlan:
                     self._commit_one(entry)
                 for folder in {e.path.parent for e in staged}:
                     _fsync_folder(folder)
-                for entry in staged:
-                    if entry.backup is not None:
-                        with contextlib.suppress(FileNotFoundError):
-                            os.unlink(entry.backup)
-                        entry.backup = None
-            self._remove_staging()
-            self._done = True
         except BaseException:
             self.rollback()
             raise
+        # Every file is in place: what is left is clean-up, which an interrupt must not
+        # undo (a rollback without the backups would remove the new files) nor cut short.
+        self._done = True
+        try:
+            self._clean_up(staged)
+        except BaseException:
+            self._clean_up(staged)
+            raise
+
+    def _clean_up(self, committed: list[_Target]) -> None:
+        for entry in committed:
+            if entry.backup is not None:
+                with contextlib.suppress(FileNotFoundError):
+                    os.unlink(entry.backup)
+                entry.backup = None
+        self._remove_staging()
 
     def _commit_one(self, entry: _Target) -> None:
         assert entry.staged is not None

@@ -175,6 +175,34 @@ def test_a_failure_during_commit_restores_every_replaced_file(
         "a": "old a", "b": "old b", "c": "old c"}
 
 
+def test_an_interrupt_while_the_backups_are_removed_keeps_every_new_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Once every file is in place the run is done: Ctrl-C then undoes nothing (a
+    rollback without the backups mixed new and old files, and failed on the first)."""
+    for name in ("a", "b", "c"):
+        (tmp_path / name).write_text(f"old {name}")
+    plan = OutputPlan(overwrite=True)
+    targets = [plan.add(tmp_path / n) for n in ("a", "b", "c")]
+    real_unlink = os.unlink
+    interrupted = []
+
+    def unlink(path: str) -> None:
+        real_unlink(path)
+        if ".backup" in str(path) and not interrupted:
+            interrupted.append(path)
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt), plan:
+        for target in targets:
+            plan.stage(target).write_text(f"new {target.name}")
+        monkeypatch.setattr(os, "unlink", unlink)
+    monkeypatch.undo()
+    assert interrupted
+    assert {p.name: p.read_text() for p in tmp_path.iterdir()} == {
+        "a": "new a", "b": "new b", "c": "new c"}
+
+
 def test_rollback_never_deletes_a_file_another_run_wrote(tmp_path: Path) -> None:
     plan = OutputPlan()
     a, b = plan.add(tmp_path / "a"), plan.add(tmp_path / "b")
