@@ -19,7 +19,10 @@ from datasets.fastrak import write_traj
 from datasets.mcap_io import read_session_mcap
 from tests.prehension._cli import assert_one_line_error, run
 
-_CLI = [sys.executable, "-c", "from prehension.cli import main; main()"]
+# Ctrl-C raises KeyboardInterrupt in the command even when this suite runs with SIGINT
+# ignored (as a background job of a script is started), which the child would inherit.
+_CLI = [sys.executable, "-c", "import signal; signal.signal(signal.SIGINT, "
+        "signal.default_int_handler); from prehension.cli import main; main()"]
 
 
 def _digests(folder: Path) -> dict[str, str]:
