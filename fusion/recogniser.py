@@ -112,8 +112,8 @@ class RecogniserConfig:
         Add the logistic state model (:class:`fusion.logistic.StateLogistic`).
         Measured on the real cut files, leaving one user out
         (``benchmarks/RESULTS.md``, "Online recognition"): 0.906 / 0.948 / 0.985
-        / 0.994 / 0.991 without it, 0.921 / 0.961 / 0.991 / 0.997 / 0.997 with it
-        at 20 / 40 / 60 / 80 / 100 % of each file (library level).
+        / 0.994 / 0.991 without it, 0.918 / 0.961 / 0.991 / 0.997 / 0.997 with it
+        at 20 / 40 / 60 / 80 / 100 % of each file, through the CLI.
     fusion : str, default "joint"
         ``joint`` (003 eq. 5) or ``entropy`` (000 eq. 23).
     threshold : float, default 0.7
