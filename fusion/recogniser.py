@@ -7,11 +7,11 @@ One :class:`TaskRecogniser` learns, for one target (``task`` or ``grasp``),
 * optionally the kernel sequence model (:mod:`fusion.kernel`), ``trajectory``:
   the density of the steps seen so far;
 * optionally the state model (:mod:`fusion.neighbours`), ``state``: the
-  nearest training states of the motion at each step's end, learned from
-  the training trials' prefixes of every length;
+  nearest training states of the motion at each step's end (and of the
+  hand's displacement from where it started), learned from the training
+  trials' prefixes of every length;
 * optionally its discriminative counterpart (:mod:`fusion.logistic`),
-  ``logistic``: a logistic regression of the class on the same states and the
-  hand's displacement from where it started;
+  ``logistic``: a logistic regression of the class on the same states;
 
 and fuses them step by step, either
 
@@ -107,13 +107,16 @@ class RecogniserConfig:
     kernel : bool, default True
         Add the kernel sequence model over the step descriptors.
     neighbours : bool, default True
-        Add the state model (:class:`fusion.neighbours.StateNeighbours`).
+        Add the state model (:class:`fusion.neighbours.StateNeighbours`). Both
+        state models read the motion state and the hand's displacement from
+        where it started (``Steps.displacement``).
     logistic : bool, default True
         Add the logistic state model (:class:`fusion.logistic.StateLogistic`).
-        Measured on the real cut files, leaving one user out
+        Measured on the real cut files through the CLI, leaving one user out
         (``benchmarks/RESULTS.md``, "Online recognition"): 0.906 / 0.948 / 0.985
-        / 0.994 / 0.991 without it, 0.918 / 0.961 / 0.991 / 0.997 / 0.997 with it
-        at 20 / 40 / 60 / 80 / 100 % of each file, through the CLI.
+        / 0.994 / 0.991 without it, 0.918 / 0.961 / 0.991 / 0.997 / 0.997 with
+        it, 0.930 / 0.961 / 0.991 / 0.994 / 0.997 with the displacement in the
+        nearest-neighbour state too, at 20 / 40 / 60 / 80 / 100 % of each file.
     fusion : str, default "joint"
         ``joint`` (003 eq. 5) or ``entropy`` (000 eq. 23).
     threshold : float, default 0.7
@@ -333,15 +336,9 @@ class TaskRecogniser:
                 states.append(cut.descriptors[partial])
                 moved.append(cut.displacement[partial])
                 state_labels.extend([y] * int(partial.sum()))
-        self.neighbours_ = (
-            StateNeighbours().fit(np.concatenate(states), state_labels)
-            if cfg.neighbours else None
-        )
-        self.logistic_ = (
-            StateLogistic().fit(np.column_stack([np.concatenate(states), np.concatenate(moved)]),
-                                state_labels)
-            if cfg.logistic else None
-        )
+        inputs = np.column_stack([np.concatenate(states), np.concatenate(moved)])
+        self.neighbours_ = StateNeighbours().fit(inputs, state_labels) if cfg.neighbours else None
+        self.logistic_ = StateLogistic().fit(inputs, state_labels) if cfg.logistic else None
 
     def _validation(
         self, trials: Sequence[Steps], names: list[str], groups: list[str] | None = None,
@@ -424,14 +421,12 @@ class TaskRecogniser:
                 if i < self.n_steps_ and known[i] else None
                 for i in range(k)
             ]
-        if self.neighbours_ is not None:
-            # the recursion sums the increments: after step i it holds log p(s_i | c)
-            levels = self.neighbours_.log_likelihood(trial.descriptors)
-            out["state"] = [levels[i] - levels[i - 1] if i else levels[0] for i in range(k)]
-        if self.logistic_ is not None:
-            levels = self.logistic_.log_likelihood(
-                np.column_stack([trial.descriptors, trial.displacement]))
-            out["logistic"] = [levels[i] - levels[i - 1] if i else levels[0] for i in range(k)]
+        states = np.column_stack([trial.descriptors, trial.displacement])
+        for name, model in (("state", self.neighbours_), ("logistic", self.logistic_)):
+            if model is not None:
+                # the recursion sums the increments: after step i it holds log p(s_i | c)
+                levels = model.log_likelihood(states)
+                out[name] = [levels[i] - levels[i - 1] if i else levels[0] for i in range(k)]
         return out
 
     def _run_models(
