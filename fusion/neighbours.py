@@ -26,7 +26,18 @@ import numpy as np
 from datasets.fields import Fields
 from fusion.errors import FusionError, ModelMismatchError, NotFittedError
 
-__all__ = ["StateNeighbours"]
+__all__ = ["MAX_STATES", "StateNeighbours"]
+
+#: Most training states kept: above it, an evenly spaced subsample of them (in
+#: trial order, so every trial and class keeps its share). It bounds the cost of
+#: a judgement, which grows with the states; the real FasTrak model, trained on
+#: all 330 files, has 6,631, and 1,000 simulated multimodal sessions (each seen
+#: whole and every 0.25 s) about 29,000.
+MAX_STATES = 10_000
+
+#: Distances computed at once, queries x states (32 MB of float64), for queries
+#: judged in blocks of rows.
+_BLOCK = 1 << 22
 
 
 class StateNeighbours:
@@ -58,7 +69,8 @@ class StateNeighbours:
         self.laplace = laplace
 
     def fit(self, states: np.ndarray, labels: Sequence[str]) -> StateNeighbours:
-        """Keep the standardised states of the training prefixes.
+        """Keep the standardised states of the training prefixes (at most
+        :data:`MAX_STATES`, evenly spaced, when there are more).
 
         Parameters
         ----------
@@ -81,6 +93,9 @@ class StateNeighbours:
         names = [str(v) for v in labels]
         self.classes_ = tuple(sorted(set(names)))
         self.labels_ = np.array([self.classes_.index(v) for v in names], dtype=np.int64)
+        if len(x) > MAX_STATES:
+            keep = np.round(np.linspace(0, len(x) - 1, MAX_STATES)).astype(np.int64)
+            x, self.labels_ = x[keep], self.labels_[keep]
         self.mean_ = x.mean(axis=0)
         spread = x.std(axis=0)
         self.scale_ = np.where(spread > 1e-9, spread, 1.0)
@@ -111,12 +126,17 @@ class StateNeighbours:
         if len(z) == 0:
             return np.zeros((0, len(self.classes_)))
         ref = self.states_
-        # |a - b|^2 = |a|^2 + |b|^2 - 2 a.b: one matrix product for every state
-        # (the training states' |b|^2 is kept from fit: a step in progress is
-        # one state, for which recomputing it cost as much as the product)
-        d2 = (np.einsum("ij,ij->i", z, z)[:, None] + self._norms[None, :] - 2.0 * (z @ ref.T))
         k = min(self.k, ref.shape[0])
-        nearest = np.argpartition(d2, k - 1, axis=1)[:, :k]
+        rows = max(1, _BLOCK // ref.shape[0])
+        nearest = np.empty((len(z), k), dtype=np.int64)
+        for lo in range(0, len(z), rows):
+            block = z[lo : lo + rows]
+            # |a - b|^2 = |a|^2 + |b|^2 - 2 a.b: one matrix product for every state
+            # (the training states' |b|^2 is kept from fit: a step in progress is
+            # one state, for which recomputing it cost as much as the product)
+            d2 = (np.einsum("ij,ij->i", block, block)[:, None] + self._norms[None, :]
+                  - 2.0 * (block @ ref.T))
+            nearest[lo : lo + rows] = np.argpartition(d2, k - 1, axis=1)[:, :k]
         votes = self.labels_[nearest]
         counts = np.stack([(votes == c).sum(axis=1) for c in range(len(self.classes_))], axis=1)
         return np.asarray(np.log((counts + self.laplace) / self.class_states_[None, :]))
