@@ -14,7 +14,8 @@ load on a shared machine hits all alike. "x real time" is the total recorded
 duration of the sessions over the classify wall time (bound :data:`MIN_REALTIME`).
 
 (b) ``pipeline.train`` on 10, 100 and 1000 simulated sessions (simulation time
-excluded), in seconds and seconds per session, to show how training scales.
+excluded), in seconds and seconds per session, wall and CPU, to show how
+training scales.
 
 Run: ``.venv/bin/python -m benchmarks.bench_classify``
 """
@@ -146,8 +147,9 @@ def time_classify(config: ClassifyBenchConfig = ClassifyBenchConfig()) -> Classi
                           plain[1], decoded[1], ours[1])
 
 
-def time_training(sizes: Sequence[int], seed: int = 3) -> list[tuple[int, float]]:
-    """Benchmark (b): seconds of ``pipeline.train`` on each number of sessions.
+def time_training(sizes: Sequence[int], seed: int = 3) -> list[tuple[int, float, float]]:
+    """Benchmark (b): seconds of ``pipeline.train`` on each number of sessions,
+    wall and CPU (on a shared machine the CPU time is the steadier figure).
 
     Sessions are simulated (4 per subject, one per (task, grasp) pair) before
     the clock starts.
@@ -156,9 +158,9 @@ def time_training(sizes: Sequence[int], seed: int = 3) -> list[tuple[int, float]
     for n in sizes:
         subjects = max(1, -(-n // 4))
         sessions = list(simulate_dataset(subjects, 1, seed))[:n]
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         pipeline.train(sessions, "task")
-        out.append((n, time.perf_counter() - start))
+        out.append((n, time.perf_counter() - start, time.process_time() - cpu))
     return out
 
 
@@ -187,10 +189,11 @@ def main() -> None:
           f"vs json loop {r.classify_s / r.json_s:.2f}x; on CPU time "
           f"{r.classify_cpu_s / r.plain_cpu_s:.2f}x the plain loop and "
           f"{r.duration_s / r.classify_cpu_s:.0f}x real time\n")
-    print("| training sessions | train time | per session |")
-    print("| ---: | ---: | ---: |")
-    for n, seconds in time_training(config.train_sizes):
-        print(f"| {n} | {seconds:.2f} s | {seconds / n * 1e3:.1f} ms |")
+    print("| training sessions | train time | per session | CPU | CPU per session |")
+    print("| ---: | ---: | ---: | ---: | ---: |")
+    for n, seconds, cpu in time_training(config.train_sizes):
+        print(f"| {n} | {seconds:.2f} s | {seconds / n * 1e3:.1f} ms | {cpu:.2f} s | "
+              f"{cpu / n * 1e3:.1f} ms |")
 
 
 if __name__ == "__main__":
