@@ -15,7 +15,7 @@ Data:
 * SIMULATED - ``simulate_dataset(8, 3, seed=11)``, targets ``task`` and ``grasp``;
   steps compare ``phases``, ``time`` and ``slices``.
 
-Run: ``.venv/bin/python -m benchmarks.bench_methods``
+Run: ``.venv/bin/python -m benchmarks.bench_methods [real | simulated]``
 """
 
 from __future__ import annotations
@@ -110,19 +110,24 @@ def table(title: str, sessions: Sequence[Session], target: str,
         print(_row(variant, sessions, target), flush=True)
 
 
-def main() -> None:
-    """Print the comparison on the real and the simulated data."""
+def main(argv: Sequence[str] | None = None) -> None:
+    """Print the comparison on the real and the simulated data (``real`` or
+    ``simulated`` as the one argument: that data only)."""
+    args = sys.argv[1:] if argv is None else list(argv)
+    which = set(args) or {"real", "simulated"}
     print("Leave-one-subject-out `prehension.evaluation.evaluate`; early = accuracy on the first "
-          "20/40/60/80 % of each test trial; 1-NN = Euclidean 1-NN on 100-point "
-          "trajectories of the same folds.")
-    if (DATASET / "pick_and_place").is_dir() and (DATASET / "placements_removals").is_dir():
+          "20/40/60/80 % of each test trial (the trial cut there, nothing of the rest "
+          "given); 1-NN = Euclidean 1-NN of the same folds.")
+    present = (DATASET / "pick_and_place").is_dir() and (DATASET / "placements_removals").is_dir()
+    if "real" in which and present:
         table("Real FasTrak data", real_sessions(), "task", ("period", "slices"))
-    else:
+    elif "real" in which:
         print(f"\nReal data skipped: {DATASET} is absent.")
-    simulated = list(simulate_dataset(8, 3, seed=11))
-    for target in ("task", "grasp"):
-        table("Simulated, simulate_dataset(8, 3, seed=11)", simulated, target,
-              ("phases", "period", "slices"))
+    if "simulated" in which:
+        simulated = list(simulate_dataset(8, 3, seed=11))
+        for target in ("task", "grasp"):
+            table("Simulated, simulate_dataset(8, 3, seed=11)", simulated, target,
+                  ("phases", "period", "slices"))
 
 
 if __name__ == "__main__":
