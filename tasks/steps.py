@@ -400,11 +400,13 @@ def extract_prefixes(
 
     Each prefix is what :func:`extract_steps` gives for ``session.until(cut)``.
     With force or an object sensor, the per-sample evidence is read once for the
-    whole session (:class:`_Reading`) and only the phases found so far, the
-    filtered positions near the cut and what depends on them are read for each
-    cut; the wrist-only and camera phase rules name phases from the whole
-    recording seen (a lone event is a ``contact`` until a second one is seen),
-    so their prefixes are cut and read one by one.
+    whole session (:class:`_Reading`), a phase's curvature once the phase has
+    ended; for each cut, the phase rules run on what was seen (they decide a
+    boundary by evidence that may come after it) and the filtered positions,
+    whose edge moves with the cut, and the motion state are read again. The
+    wrist-only and camera phase rules name phases from the whole recording seen
+    (a lone event is a ``contact`` until a second one is seen), so their
+    prefixes are cut and read one by one.
     """
     if resolve_layout(session, config) != "phases":
         return []
@@ -420,9 +422,6 @@ def extract_prefixes(
             except TrajectoryTooShort:
                 continue
         return out
-    fewest = MIN_SAMPLES
-    if len(t) < fewest:
-        return []
     reading = _Reading(session, config, grasp_model, t, raw, "phases")
     # the phase rules read the tracker and the total force only
     tactile = session.tactile
@@ -431,7 +430,7 @@ def extract_prefixes(
     steps = []
     for cut in cuts:
         n = int(np.searchsorted(t, cut + _CUT_EPS, side="right"))
-        if n >= fewest:
+        if n >= MIN_SAMPLES:
             phases, events = _phases_and_events(seen.until(cut), "phases", t[:n],
                                                 reading.points[:n])
             steps.append(reading.phase_steps(n, phases, events))
