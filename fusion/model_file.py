@@ -2,7 +2,7 @@
 
 A model file is one JSON object::
 
-    {"format": "prehension-model", "version": 2, "digest": "sha256:...", ...payload...}
+    {"format": "prehension-model", "version": 3, "digest": "sha256:...", ...payload...}
 
 The payload is whatever the trainer stores (configuration, learning tables,
 fusion weights, the grasp types' glove prototypes); numpy arrays inside it are
@@ -36,8 +36,10 @@ from fusion.errors import ModelMismatchError
 MODEL_FORMAT = "prehension-model"
 """Value of the ``format`` key of every model file."""
 
-MODEL_VERSION = 2
-"""Version this program writes, and the only one it reads (1 had no digest)."""
+MODEL_VERSION = 3
+"""Version this program writes, and the only one it reads: 1 had no digest, 2
+neither the class counts the posterior is shrunk by nor the logistic state
+model, which every version-3 recogniser carries or says it left out."""
 
 DIGEST_KEY = "digest"
 """The header key holding the payload's content digest."""
@@ -149,8 +151,9 @@ def load_model(path: str | os.PathLike[str], *, required: Sequence[str] = ()) ->
     version = document["version"]
     if version < MODEL_VERSION:
         raise ModelMismatchError(
-            f"{name}: model file version {version} has no content digest; train the model "
-            f"again with this prehension (it writes version {MODEL_VERSION})", path)
+            f"{name}: model file version {version} was written by an earlier prehension; "
+            f"train the model again with this one (it reads and writes version "
+            f"{MODEL_VERSION})", path)
     digest = document.get(DIGEST_KEY)
     payload = {key: value for key, value in document.items() if key not in _HEADER_KEYS}
     if not isinstance(digest, str) or content_digest(payload) != digest:

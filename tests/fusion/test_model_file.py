@@ -91,11 +91,13 @@ def write(path, content: str):
             r"m.json: field 'format': expected 'prehension-model'",
         ),
         ('{"format": "prehension-model"}', r"m.json: field 'version': expected a positive integer"),
-        ('{"format": "prehension-model", "version": 3}', r"m.json: model file version 3 is newer"),
-        ('{"format": "prehension-model", "version": 1}', r"m.json: model file version 1 has no "
-                                                         r"content digest; train the model again"),
-        ('{"format": "prehension-model", "version": 2}', r"m.json: field 'digest'"),
-        (json.dumps({"format": "prehension-model", "version": 2, "digest": content_digest({})}),
+        ('{"format": "prehension-model", "version": 4}', r"m.json: model file version 4 is newer"),
+        ('{"format": "prehension-model", "version": 1}',
+         r"m.json: model file version 1 was written by an earlier prehension; train"),
+        ('{"format": "prehension-model", "version": 2}',
+         r"m.json: model file version 2 was written by an earlier prehension; train"),
+        ('{"format": "prehension-model", "version": 3}', r"m.json: field 'digest'"),
+        (json.dumps({"format": "prehension-model", "version": 3, "digest": content_digest({})}),
          r"m.json: missing field 'target'"),
     ],
 )
