@@ -29,6 +29,7 @@ import numpy as np
 from datasets.fields import Fields
 from fusion.bayes import logsumexp
 from fusion.errors import FusionError, ModelMismatchError, NotFittedError
+from fusion.standardise import standardisation
 
 #: Bandwidths (in standard deviations per dimension) tried by :meth:`KernelSequenceModel.fit`.
 #: Measured (pipeline.train, default method, target task): leave-one-out chooses 0.25
@@ -87,9 +88,7 @@ class KernelSequenceModel:
         names = [str(v) for v in labels]
         self.classes_ = tuple(sorted(set(names)))
         self.labels_ = np.array([self.classes_.index(v) for v in names])
-        self.mean_ = x.mean(axis=0)
-        spread = x.std(axis=0)
-        self.scale_ = np.where(spread > 1e-9, spread, 1.0)
+        self.mean_, self.scale_ = standardisation(x)
         self.references_ = (x - self.mean_) / self.scale_
         if self.bandwidth is not None:
             self.bandwidth_ = float(self.bandwidth)

@@ -26,7 +26,9 @@ from typing import Any
 import numpy as np
 
 from datasets.fields import Fields
+from fusion.bayes import logsumexp
 from fusion.errors import FusionError, ModelMismatchError, NotFittedError
+from fusion.standardise import standardisation
 
 __all__ = ["StateLogistic"]
 
@@ -80,9 +82,7 @@ class StateLogistic:
         names = [str(v) for v in labels]
         self.classes_ = tuple(sorted(set(names)))
         y = np.array([self.classes_.index(v) for v in names], dtype=np.int64)
-        self.mean_ = x.mean(axis=0)
-        spread = x.std(axis=0)
-        self.scale_ = np.where(spread > 1e-9, spread, 1.0)
+        self.mean_, self.scale_ = standardisation(x)
         z = self._design(x)
         n_classes = len(self.classes_)
         # every class's states weigh alike, the weights averaging 1
@@ -115,7 +115,7 @@ class StateLogistic:
         if x.ndim != 2 or x.shape[1] != self.mean_.shape[0]:
             raise FusionError(f"states: expected shape (q, {self.mean_.shape[0]}), got {x.shape}")
         scores = self._design(x) @ self.coef_
-        return np.asarray(scores - _logsumexp_rows(scores)[:, None])
+        return np.asarray(scores - logsumexp(scores, axis=1)[:, None])
 
     def to_dict(self) -> dict[str, Any]:
         self._check()
@@ -150,11 +150,6 @@ class StateLogistic:
         return model
 
 
-def _logsumexp_rows(scores: np.ndarray) -> np.ndarray:
-    top = scores.max(axis=1)
-    return np.asarray(top + np.log(np.exp(scores - top[:, None]).sum(axis=1)))
-
-
 def _newton(z: np.ndarray, onehot: np.ndarray, weight: np.ndarray, penalty: float
             ) -> np.ndarray:
     """Coefficients (d + 1, K - 1) of the weighted, L2-penalised multinomial
@@ -167,7 +162,7 @@ def _newton(z: np.ndarray, onehot: np.ndarray, weight: np.ndarray, penalty: floa
 
     def loss(w: np.ndarray) -> tuple[float, np.ndarray]:
         scores = np.column_stack([z @ w, np.zeros(n)])
-        log_p = scores - _logsumexp_rows(scores)[:, None]
+        log_p = scores - logsumexp(scores, axis=1)[:, None]
         value = -float(np.sum(weight * np.sum(onehot * log_p, axis=1))) / n
         return value + 0.5 * float(np.sum(ridge[:, None] * w * w)), np.exp(log_p)
 

@@ -25,6 +25,7 @@ import numpy as np
 
 from datasets.fields import Fields
 from fusion.errors import FusionError, ModelMismatchError, NotFittedError
+from fusion.standardise import standardisation
 
 __all__ = ["MAX_STATES", "StateNeighbours"]
 
@@ -96,9 +97,7 @@ class StateNeighbours:
         if len(x) > MAX_STATES:
             keep = np.round(np.linspace(0, len(x) - 1, MAX_STATES)).astype(np.int64)
             x, self.labels_ = x[keep], self.labels_[keep]
-        self.mean_ = x.mean(axis=0)
-        spread = x.std(axis=0)
-        self.scale_ = np.where(spread > 1e-9, spread, 1.0)
+        self.mean_, self.scale_ = standardisation(x)
         self.states_ = (x - self.mean_) / self.scale_
         self._norms = np.einsum("ij,ij->i", self.states_, self.states_)
         self.class_states_ = np.bincount(self.labels_, minlength=len(self.classes_))
