@@ -3,9 +3,8 @@
 :func:`plan_trial` draws a trial's geometry (where the object and the resting
 hand are, how the grasp turns the palm), its hand postures and its event
 timeline from the subject's style; the simulator then samples every device
-stream from the plan. The per-trial random ranges are the fields of
-:class:`TrialRanges`; the draws happen in a fixed order, so that a seed gives
-the same trial.
+stream from the plan. The draws happen in a fixed order, so that a seed
+gives the same trial.
 """
 
 from __future__ import annotations
@@ -39,108 +38,6 @@ _UP = np.array([0.0, 0.0, 1.0])
 _OPPOSITION = {"top": np.array([-0.95, 0.3, 0.0]), "side": np.array([-0.7, 0.35, 0.6])}
 #: Marker thickness added to the object width in the thumb-index distance, m.
 _MARKER_GAP_M = 0.012
-
-
-@dataclass(frozen=True)
-class TrialRanges:
-    """Per-trial random ranges of :func:`plan_trial`.
-
-    Pairs are ``(low, high)``: the bounds of a uniform draw, or the bounds a
-    normal draw is clipped to; ``*_std`` fields are standard deviations of
-    normal draws about the subject's value (or zero).
-
-    Attributes
-    ----------
-    jitter_bounds : (float, float), default (0.8, 1.2)
-        Clip of the relative jitter factor of durations and sizes (its std is
-        :attr:`SimulationConfig.trial_jitter`).
-    rest_curl_rad : (float, float), default (0.3, 0.45)
-        Finger curl of the resting hand.
-    open_curl_rad : (float, float), default (0.05, 0.15)
-        Finger curl at peak aperture.
-    top_curl_rad, side_curl_rad : (float, float), default (0.5, 0.75), (0.9, 1.15)
-        Finger curl of a top (precision) and a side (cylindrical) grasp.
-    bearing_std_rad : float, default 0.05
-        Rest direction about the subject's.
-    rest_return_std_m : float, default 0.015
-        Where the hand comes back to rest, per table axis (x, y).
-    rest_yaw_std_rad : float, default 0.1
-        Yaw of the resting hand about the vertical.
-    grasp_angle_std_rad : float, default 0.06
-        Top-grasp tilt and side-grasp roll about the subject's.
-    top_tilt_bounds_rad, side_roll_bounds_rad : (float, float), default (0, 0.6), (0.95, 1.6)
-        Clip of the top-grasp tilt and of the side-grasp roll.
-    onset_s : (float, float), default (0.1, 0.3)
-        Trigger to movement onset.
-    peak_aperture_at : (float, float), default (0.6, 0.75)
-        Fraction of the reach at which the aperture peaks.
-    load_s : (float, float), default (0.1, 0.3)
-        Load phase before the subject's tempo, and its bounds after (the
-        grip force rises over it; the subject's ``lift_delay_s`` is added).
-    carry_distance_bounds_m : (float, float), default (0.18, 0.47)
-        Clip of the pick-and-place carry.
-    carry_heading_std_rad : float, default 0.15
-        Carry direction about the subject's.
-    carry_arc_m : (float, float), default (0, 0.02)
-        Height of the arc over the carry.
-    lift_drift_back_m : (float, float), default (0, 0.03)
-        Pick-and-lift: backward drift of the object while it rises.
-    lift_drift_side_std_m : float, default 0.01
-        Pick-and-lift: sideways drift while it rises.
-    hold_s : (float, float), default (0.4, 1.0)
-        Pick-and-lift hold.
-    set_down_std_m : float, default 0.008
-        Pick-and-lift: where the object is set down, per table axis, about
-        its start.
-    grip_bounds_n : (float, float), default (3, 10)
-        Clip of the grip force.
-    release_delay_s : (float, float), default (0.02, 0.1)
-        Table touch to the grip force starting to fall.
-    release_fall_s : (float, float), default (0.15, 0.35)
-        Duration of the fall of the grip force.
-    withdraw_delay_s : (float, float), default (0.02, 0.15)
-        Release end to the withdrawal.
-    final_rest_s : (float, float), default (0.2, 1.0)
-        The hand at rest after the withdrawal, until the recording ends (the
-        recordings do not end on cue, so a given fraction of one falls in
-        different phases).
-    posture_std_deg : float, default 3.0
-        Glove angles of a grasp about the subject's posture.
-    peak_velocity_std : float, default 0.015
-        Where in the reach the speed peaks, about the subject's fraction.
-    peak_velocity_bounds : (float, float), default (0.3, 0.5)
-        Clip of that fraction.
-    """
-
-    jitter_bounds: tuple[float, float] = (0.8, 1.2)
-    rest_curl_rad: tuple[float, float] = (0.3, 0.45)
-    open_curl_rad: tuple[float, float] = (0.05, 0.15)
-    top_curl_rad: tuple[float, float] = (0.5, 0.75)
-    side_curl_rad: tuple[float, float] = (0.9, 1.15)
-    bearing_std_rad: float = 0.05
-    rest_return_std_m: float = 0.015
-    rest_yaw_std_rad: float = 0.1
-    grasp_angle_std_rad: float = 0.06
-    top_tilt_bounds_rad: tuple[float, float] = (0.0, 0.6)
-    side_roll_bounds_rad: tuple[float, float] = (0.95, 1.6)
-    onset_s: tuple[float, float] = (0.1, 0.3)
-    peak_aperture_at: tuple[float, float] = (0.6, 0.75)
-    load_s: tuple[float, float] = (0.1, 0.3)
-    carry_distance_bounds_m: tuple[float, float] = (0.18, 0.47)
-    carry_heading_std_rad: float = 0.15
-    carry_arc_m: tuple[float, float] = (0.0, 0.02)
-    lift_drift_back_m: tuple[float, float] = (0.0, 0.03)
-    lift_drift_side_std_m: float = 0.01
-    hold_s: tuple[float, float] = (0.4, 1.0)
-    set_down_std_m: float = 0.008
-    grip_bounds_n: tuple[float, float] = (3.0, 10.0)
-    release_delay_s: tuple[float, float] = (0.02, 0.1)
-    release_fall_s: tuple[float, float] = (0.15, 0.35)
-    withdraw_delay_s: tuple[float, float] = (0.02, 0.15)
-    final_rest_s: tuple[float, float] = (0.2, 1.0)
-    posture_std_deg: float = 3.0
-    peak_velocity_std: float = 0.015
-    peak_velocity_bounds: tuple[float, float] = (0.3, 0.5)
 
 
 @dataclass(frozen=True, eq=False)
@@ -247,7 +144,8 @@ class SubjectStyle:
 
 
 def plan_trial(task: str, grasp: str, style: SubjectStyle, rng: np.random.Generator,
-               ranges: TrialRanges, *, trial_jitter: float, object_jitter_m: float) -> TrialPlan:
+               *, trial_jitter: float, object_jitter_m: float,
+               hold_s: tuple[float, float], onset_s: tuple[float, float]) -> TrialPlan:
     """Draw one trial: geometry, postures and the event timeline.
 
     Parameters
@@ -256,9 +154,8 @@ def plan_trial(task: str, grasp: str, style: SubjectStyle, rng: np.random.Genera
     grasp : ``"top"`` or ``"side"`` (checked by the caller)
     style : the subject's :class:`SubjectStyle`
     rng : numpy.random.Generator, the only source of randomness
-    ranges : :class:`TrialRanges`, ``SimulationConfig.trial``
-    trial_jitter, object_jitter_m : ``SimulationConfig.trial_jitter`` and
-        ``SimulationConfig.object_jitter_m``
+    trial_jitter, object_jitter_m, hold_s, onset_s : the fields of
+        ``SimulationConfig`` of these names
 
     Returns
     -------
@@ -267,35 +164,35 @@ def plan_trial(task: str, grasp: str, style: SubjectStyle, rng: np.random.Genera
     u = rng.uniform
 
     def jit() -> float:
-        return float(np.clip(rng.normal(1.0, trial_jitter), *ranges.jitter_bounds))
+        return float(np.clip(rng.normal(1.0, trial_jitter), 0.8, 1.2))
 
     place = task == "pick-and-place"
     holds: tuple[Phase, ...]
     shape = OBJECTS[int(rng.integers(len(OBJECTS)))]
     radius = shape.width_m / 2.0
     obj0 = np.array([*rng.normal(0.0, object_jitter_m, 2), 0.0])
-    bearing = style.rest_bearing_rad + rng.normal(0.0, ranges.bearing_std_rad)
+    bearing = style.rest_bearing_rad + rng.normal(0.0, 0.05)
     fwd = np.array([np.cos(bearing), np.sin(bearing), 0.0])
     left = np.cross(_UP, fwd)
     lengths, palm = style.finger_lengths_m, style.palm_size_m
 
     # Hand: rest palm-down on the table; the grasp turns it (000 §IV.C).
-    curl_rest, curl_open = u(*ranges.rest_curl_rad), u(*ranges.open_curl_rad)
-    curl_grasp = u(*ranges.top_curl_rad) if grasp == "top" else u(*ranges.side_curl_rad)
+    curl_rest, curl_open = u(0.3, 0.45), u(0.05, 0.15)
+    curl_grasp = u(0.5, 0.75) if grasp == "top" else u(0.9, 1.15)
     rest = obj0 - fwd * style.rest_distance_m * jit()
     rest[2] = 0.012 + lengths[2] * np.sin(curl_rest)
-    rest_end = rest + np.array([*rng.normal(0.0, ranges.rest_return_std_m, 2), 0.0])
-    yaw = mo.rotation_about(_UP, rng.normal(0.0, ranges.rest_yaw_std_rad))
+    rest_end = rest + np.array([*rng.normal(0.0, 0.015, 2), 0.0])  # where it comes back to
+    yaw = mo.rotation_about(_UP, rng.normal(0.0, 0.1))
     q_rest = matrix_to_quaternion(mo.palm_frame(yaw @ fwd, _UP))
     q_rest_end = matrix_to_quaternion(mo.palm_frame(yaw @ fwd, _UP))
     if grasp == "top":
-        tilt = style.top_tilt_rad + rng.normal(0.0, ranges.grasp_angle_std_rad)
-        tilt = float(np.clip(tilt, *ranges.top_tilt_bounds_rad))
+        tilt = style.top_tilt_rad + rng.normal(0.0, 0.06)
+        tilt = float(np.clip(tilt, 0.0, 0.6))
         grasp_frame = mo.palm_frame(fwd, _UP * np.cos(tilt) + fwd * np.sin(tilt))
         tip = obj0 + fwd * 0.85 * radius + _UP * (shape.height_m + 0.006)
     else:
-        roll = style.side_roll_rad + rng.normal(0.0, ranges.grasp_angle_std_rad)
-        roll = float(np.clip(roll, *ranges.side_roll_bounds_rad))
+        roll = style.side_roll_rad + rng.normal(0.0, 0.06)
+        roll = float(np.clip(roll, 0.95, 1.6))
         grasp_frame = mo.palm_frame(fwd, _UP * np.cos(roll) - left * np.sin(roll))
         tip = obj0 + fwd * 0.8 * radius + left * 0.3 * radius + _UP * (0.02 + 0.72 * palm[1])
     opposition = _OPPOSITION[grasp] / np.linalg.norm(_OPPOSITION[grasp])
@@ -308,18 +205,18 @@ def plan_trial(task: str, grasp: str, style: SubjectStyle, rng: np.random.Genera
     palm_contact = tip - grasp_frame @ offsets[0, 1]
 
     # Timeline.
-    onset = u(*ranges.onset_s)
+    onset = u(*onset_s)
     reach_s = style.reach_duration_s * jit() * (1.05 if place else 1.0)
     t_contact = onset + reach_s
-    grip_rise_s = float(np.clip(u(*ranges.load_s) * style.tempo, *ranges.load_s))
+    grip_rise_s = float(np.clip(u(0.1, 0.3) * style.tempo, 0.1, 0.3))  # the grip force rises
     load_s = grip_rise_s + style.lift_delay_s * jit()
     t_lift = t_contact + load_s
     if place:
         lift_s = 0.35 * style.tempo * jit()
         clearance = style.place_clearance_m * jit()
         distance = style.transport_distance_m * jit()
-        distance = float(np.clip(distance, *ranges.carry_distance_bounds_m))
-        heading = style.transport_bearing_rad + rng.normal(0.0, ranges.carry_heading_std_rad)
+        distance = float(np.clip(distance, 0.18, 0.47))
+        heading = style.transport_bearing_rad + rng.normal(0.0, 0.15)
         carry = distance * (np.cos(heading) * fwd + np.sin(heading) * left)
         carry_s = (0.5 + 1.0 * distance) * style.tempo * jit()
         t_carry = t_lift + 0.8 * lift_s  # horizontal motion starts: end of the lift phase
@@ -328,17 +225,16 @@ def plan_trial(task: str, grasp: str, style: SubjectStyle, rng: np.random.Genera
         starts = np.array([t_lift, t_carry, t_lower])
         durations = np.array([lift_s, carry_s, t_touch - t_lower])
         deltas = np.array([_UP * clearance, carry, -_UP * clearance])
-        bump = (t_carry, carry_s, u(*ranges.carry_arc_m))
+        bump = (t_carry, carry_s, u(0.0, 0.02))
         t_lift_end, holds = t_carry, ()
     else:
         height = style.lift_height_m * jit()
         lift_s = (0.4 + 1.5 * height) * style.tempo * jit()
-        drift = (-fwd * u(*ranges.lift_drift_back_m)
-                 + left * rng.normal(0.0, ranges.lift_drift_side_std_m))
+        drift = -fwd * u(0.0, 0.03) + left * rng.normal(0.0, 0.01)  # while the object rises
         t_lift_end = t_lift + lift_s
-        t_hold_end = t_lift_end + u(*ranges.hold_s)
+        t_hold_end = t_lift_end + u(*hold_s)
         lower_s = (0.4 + 1.5 * height) * style.tempo * jit()
-        back = np.array([*rng.normal(0.0, ranges.set_down_std_m, 2), 0.0]) - drift
+        back = np.array([*rng.normal(0.0, 0.008, 2), 0.0]) - drift  # set down about its start
         t_touch = t_hold_end + lower_s
         starts = np.array([t_lift, t_hold_end])
         durations = np.array([lift_s, lower_s])
@@ -347,15 +243,17 @@ def plan_trial(task: str, grasp: str, style: SubjectStyle, rng: np.random.Genera
         holds = (Phase("hold", t_lift_end, t_hold_end),)
     moves = (starts, durations, deltas)
     grip = float(np.clip(style.grip_force_n * jit() * (1.0 if place else 1.35)
-                         + 4.0 * shape.mass_kg, *ranges.grip_bounds_n))
-    t_drop = t_touch + u(*ranges.release_delay_s)
-    fall_s = u(*ranges.release_fall_s)
+                         + 4.0 * shape.mass_kg, 3.0, 10.0))
+    t_drop = t_touch + u(0.02, 0.1)  # the grip force starts to fall
+    fall_s = u(0.15, 0.35)
     # Release ends when the falling force is within RELEASE_FORCE_N of the baseline.
     t_release = t_drop + fall_s * mo.invert_increasing(
         lambda x: float(mo.minimum_jerk(x)), 1.0 - RELEASE_FORCE_N / grip, 0.0, 1.0)
-    t_withdraw = t_release + u(*ranges.withdraw_delay_s)
+    t_withdraw = t_release + u(0.02, 0.15)
     withdraw_s = style.reach_duration_s * style.tempo * jit()
-    end = t_withdraw + withdraw_s + u(*ranges.final_rest_s)
+    # The hand rests until the recording ends: recordings do not end on cue, so
+    # a given fraction of one falls in different phases.
+    end = t_withdraw + withdraw_s + u(0.2, 1.0)
 
     def t_object_z(level: float) -> float:
         def z(x: float) -> float:
@@ -367,12 +265,12 @@ def plan_trial(task: str, grasp: str, style: SubjectStyle, rng: np.random.Genera
     # Hand posture keyframes: aperture, curl and the 22 glove angles.
     bias = np.asarray(style.posture_bias_deg)
     posture = {k: np.asarray(v, dtype=float) for k, v in mo.GLOVE_POSTURES_DEG.items()}
-    grasp_deg = posture[grasp] + bias + rng.normal(0.0, ranges.posture_std_deg, 22)
+    grasp_deg = posture[grasp] + bias + rng.normal(0.0, 3.0, 22)
     squeeze_deg = grasp_deg + 3.0 * (grip / 10.0)
     opened_deg = 0.6 * grasp_deg + 0.4 * posture["open"]
     rows = [
         (onset, aperture_rest, curl_rest, posture["rest"] + bias),
-        (onset + u(*ranges.peak_aperture_at) * reach_s, aperture_peak, curl_open,
+        (onset + u(0.6, 0.75) * reach_s, aperture_peak, curl_open,
          posture["open"] + 0.5 * bias),
         (t_contact, aperture_contact, curl_grasp, grasp_deg),
         (t_lift, aperture_contact - 0.0005, curl_grasp, squeeze_deg),
@@ -396,8 +294,8 @@ def plan_trial(task: str, grasp: str, style: SubjectStyle, rng: np.random.Genera
         palm_contact=palm_contact, q_rest=q_rest, q_grasp=matrix_to_quaternion(grasp_frame),
         q_rest_end=q_rest_end, opposition=opposition, onset=onset, reach_s=reach_s,
         peak_fraction=float(np.clip(style.peak_velocity_fraction
-                                    + rng.normal(0.0, ranges.peak_velocity_std)
-                                    - (0.02 if place else 0.0), *ranges.peak_velocity_bounds)),
+                                    + rng.normal(0.0, 0.015)
+                                    - (0.02 if place else 0.0), 0.3, 0.5)),
         reach_height=style.path_height_m * jit() * (1.0 if grasp == "top"
                                                     else style.side_height_ratio),
         rotation_onset=style.rotation_onset, withdraw_start=t_withdraw, withdraw_s=withdraw_s,

@@ -50,7 +50,6 @@ from datasets._trial import (
     ObjectShape,
     SubjectStyle,
     TrialPlan,
-    TrialRanges,
     object_path,
     plan_trial,
 )
@@ -60,7 +59,7 @@ from datasets.rotations import quaternion_to_matrix
 from datasets.session import Event, GloveStream, Session, TactileStream, TrackerStream
 
 __all__ = ["GRASPS", "LIFT_OFF_M", "OBJECTS", "RELEASE_FORCE_N", "STATIONS", "TASKS",
-           "ObjectShape", "SimulationConfig", "SubjectStyle", "TrialRanges", "dataset_names",
+           "ObjectShape", "SimulationConfig", "SubjectStyle", "dataset_names",
            "draw_subject",
            "simulate_dataset", "simulate_session"]
 
@@ -132,8 +131,9 @@ class SimulationConfig:
     dead_sensels : int, default 3, sensels that always read 0
     object_jitter_m : float, default 0.02, std of the object's start position (x, y)
     trial_jitter : float, default 0.06, relative std of per-trial durations and sizes
-    trial : TrialRanges, default TrialRanges(), every other per-trial random range
-        (postures, pauses, drifts; see :class:`datasets._trial.TrialRanges`)
+    hold_s : (float, float), default (0.4, 1.0), bounds of the uniform pick-and-lift hold
+    onset_s : (float, float), default (0.1, 0.3), bounds of the uniform trigger-to-movement
+        onset
     """
 
     tracker_rate_hz: float = 240.0
@@ -152,7 +152,8 @@ class SimulationConfig:
     dead_sensels: int = 3
     object_jitter_m: float = 0.02
     trial_jitter: float = 0.06
-    trial: TrialRanges = TrialRanges()
+    hold_s: tuple[float, float] = (0.4, 1.0)
+    onset_s: tuple[float, float] = (0.1, 0.3)
 
 
 def _check_choice(name: str, value: str, allowed: tuple[str, ...]) -> None:
@@ -282,8 +283,9 @@ def simulate_session(task: str, grasp: str, style: SubjectStyle, trial: int,
     """
     _check_choice("task", task, TASKS)
     _check_choice("grasp", grasp, GRASPS)
-    plan = plan_trial(task, grasp, style, rng, config.trial,
-                      trial_jitter=config.trial_jitter, object_jitter_m=config.object_jitter_m)
+    plan = plan_trial(task, grasp, style, rng, trial_jitter=config.trial_jitter,
+                      object_jitter_m=config.object_jitter_m, hold_s=config.hold_s,
+                      onset_s=config.onset_s)
     t_contact, t_release = plan.phases[0].end, plan.phases[-1].start
     truth_positions, _ = _poses(plan, style, np.array([t_contact, t_release]))
     hand = truth_positions[:, :2, :].mean(axis=1)

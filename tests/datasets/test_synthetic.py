@@ -13,7 +13,6 @@ from datasets.synthetic import (
     GRASPS,
     TASKS,
     SimulationConfig,
-    TrialRanges,
     draw_subject,
     simulate_dataset,
     simulate_session,
@@ -213,10 +212,9 @@ def test_tracker_noise_has_the_configured_size():
     assert 0.7 * expected < noise.std() < 1.3 * expected
 
 
-def test_trial_ranges_set_the_hold_and_the_onset():
+def test_the_config_sets_the_hold_and_the_onset():
     style = draw_subject(np.random.default_rng(0), 0)
-    ranges = TrialRanges(hold_s=(0.5, 0.5), onset_s=(0.2, 0.2))
-    config = dataclasses.replace(QUIET, trial=ranges)
+    config = dataclasses.replace(QUIET, hold_s=(0.5, 0.5), onset_s=(0.2, 0.2))
     s = simulate_session("pick-and-lift", "side", style, 1, np.random.default_rng(2), config)
     hold = next(p for p in s.truth_phases if p.name == "hold")
     assert hold.end - hold.start == pytest.approx(0.5)
