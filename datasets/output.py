@@ -46,7 +46,8 @@ The rules, all in this module:
   removed only while it is still the file this run wrote, and a replaced
   file is restored from a hard-linked backup kept until the commit is done;
 - the renames of a commit (and a rollback) run with SIGINT and SIGTERM
-  blocked, so an interrupt lands before or after them, never between.
+  held back (in the main thread, whatever threads exist), so an interrupt
+  lands before or after them, never between.
 """
 
 from __future__ import annotations
@@ -174,19 +175,29 @@ def _make_folders(folder: Path, created: list[Path]) -> None:
 
 
 @contextlib.contextmanager
-def _signals_blocked() -> Iterator[None]:
-    """SIGINT and SIGTERM held back (delivered on exit) in the main thread."""
-    can_block = hasattr(signal, "pthread_sigmask") and \
-        threading.current_thread() is threading.main_thread()
-    if not can_block:
+def _signals_held() -> Iterator[None]:
+    """SIGINT and SIGTERM held back until the block ends, then handled as before.
+
+    Python runs signal handlers in the main thread whatever thread the signal
+    reached, so a handler that only notes the signal holds it back even when
+    other threads (OpenBLAS's, OpenCV's) exist; masking it in the main thread
+    would not: the kernel hands a process's signal to a thread that does not
+    mask it. Outside the main thread, where no handler can be set, nothing is
+    held back.
+    """
+    if threading.current_thread() is not threading.main_thread():
         yield
         return
-    wanted = {signal.SIGINT, signal.SIGTERM}
-    previous = signal.pthread_sigmask(signal.SIG_BLOCK, wanted)
+    caught: list[int] = []
+    wanted = (signal.SIGINT, signal.SIGTERM)
+    previous = {s: signal.signal(s, lambda signum, _: caught.append(signum)) for s in wanted}
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+        for wanted_signal, handler in previous.items():
+            signal.signal(wanted_signal, handler if handler is not None else signal.SIG_DFL)
+        for number in caught:
+            signal.raise_signal(number)
 
 
 # --------------------------------------------------------------- one file
@@ -414,7 +425,7 @@ class OutputPlan:
             for entry in staged:
                 assert entry.staged is not None
                 _fsync_file(entry.staged)
-            with _signals_blocked():
+            with _signals_held():
                 for entry in staged:
                     self._commit_one(entry)
                 for folder in {e.path.parent for e in staged}:
@@ -483,7 +494,7 @@ class OutputPlan:
         """
         if self._done:
             return
-        with _signals_blocked():
+        with _signals_held():
             for path in reversed(self._order):
                 entry = self._targets[path]
                 if entry.committed:

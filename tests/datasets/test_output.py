@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import os
+import signal
 import stat
+import threading
 from pathlib import Path
 
 import pytest
@@ -241,3 +243,48 @@ def test_stage_folder_refuses_an_undeclared_file(tmp_path: Path) -> None:
         (staging / "a").write_text("a")
         (staging / "b").write_text("b")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_an_interrupt_that_reaches_another_thread_waits_for_the_renames(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Every command has threads started before it writes (OpenBLAS's), and the
+    # kernel may hand Ctrl-C to any of them; Python raises it in the main thread.
+    targets = [tmp_path / f"{name}.txt" for name in "abc"]
+    for target in targets:
+        target.write_text("old")
+    go, sent = threading.Event(), threading.Event()
+
+    def interrupt_from_this_thread() -> None:
+        go.wait()
+        signal.pthread_kill(threading.get_ident(), signal.SIGINT)
+        sent.set()
+
+    worker = threading.Thread(target=interrupt_from_this_thread)
+    worker.start()
+    real_replace, renamed = os.replace, []
+
+    def replace(src: str, dst: str) -> None:
+        if not renamed:
+            go.set()
+            sent.wait()
+        renamed.append(dst)
+        real_replace(src, dst)
+
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        plan = OutputPlan(overwrite=True)
+        for target in targets:
+            plan.add(target)
+        monkeypatch.setattr(os, "replace", replace)
+        with pytest.raises(KeyboardInterrupt), plan:
+            for target in targets:
+                plan.stage(target).write_text("new")
+    finally:
+        go.set()
+        worker.join()
+        signal.signal(signal.SIGINT, previous)
+    # all three renames ran before the interrupt; the rollback put the old files back
+    assert [Path(p).name for p in renamed[:3]] == ["a.txt", "b.txt", "c.txt"]
+    assert [t.read_text() for t in targets] == ["old"] * 3
+    assert _hidden(tmp_path) == []
