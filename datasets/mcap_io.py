@@ -424,8 +424,8 @@ def _camera(contents: _Contents) -> CameraStream:
     except ValueError:
         raise SessionFormatError(contents.path, "/camera/hand.metadata.image_size",
                                  "'w,h'") from None
-    hand = contents.decode_json("/camera/hand")
-    objects = contents.decode_json("/camera/object")
+    hand = contents.messages.get("/camera/hand", ([], []))[1]
+    objects = contents.messages.get("/camera/object", ([], []))[1]
     if len(objects) != len(hand):
         raise SessionFormatError(contents.path, "/camera/object",
                                  f"one message per /camera/hand frame ({len(hand)})")

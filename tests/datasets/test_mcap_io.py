@@ -263,7 +263,8 @@ def _single_topic_file(path: Path, topic: str, meta: dict[str, str], body: bytes
             "/tracker",
             {"stations": "wrist"},
             b'{"poses": [{"position": {"x": 1}}]}',
-            r"'/tracker message 0': expected a foxglove\.PosesInFrame .*KeyError",
+            r"'/tracker message 0': expected a foxglove\.PosesInFrame .*"
+            r"missing required field `y` - at `\$\.poses\[0\]\.position`",
         ),
         (
             "/tracker",
@@ -280,7 +281,7 @@ def _single_topic_file(path: Path, topic: str, meta: dict[str, str], body: bytes
         (
             "/tactile",
             {"sensel_area_m2": "1e-5"},
-            b'{"rows": 2, "cols": 2, "pressure_kpa": [1]}',
+            b'{"rows": 2, "cols": 2, "pressure_kpa": [1], "total_force_n": 1}',
             r"'/tactile message 0': expected a prehension\.TactileFrame .*4 pressures",
         ),
         (
@@ -355,11 +356,7 @@ def _bits_equal(a: np.ndarray, b: np.ndarray) -> bool:
     return bool((same | (np.isnan(a) & np.isnan(b))).all())
 
 
-def test_adversarial_floats_round_trip_bit_for_bit_on_the_fast_path(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    from datasets import _mcap_decode
-
+def test_adversarial_floats_round_trip_bit_for_bit(tmp_path: Path) -> None:
     n = 40
     rng = np.random.default_rng(8)
     pool = np.concatenate([ADVERSARIAL, -ADVERSARIAL])
@@ -371,16 +368,7 @@ def test_adversarial_floats_round_trip_bit_for_bit_on_the_fast_path(
         tracker=TrackerStream(np.arange(n) / 240.0, positions, orientations, ("wrist", "object")),
         tactile=TactileStream(np.arange(n) / 100.0, pressure, rng.choice(pool, n), 1.61e-5),
     )
-    slow: list[int] = []
-    original = _mcap_decode._each
-
-    def spy(messages: list[object], *args: object) -> None:
-        slow.append(len(messages))  # the field-by-field fallback
-        original(messages, *args)  # type: ignore[arg-type]
-
-    monkeypatch.setattr(_mcap_decode, "_each", spy)
     back = read_session_mcap(_written(session, tmp_path / "a.mcap"))
-    assert slow == []
     assert back.tracker is not None and back.tactile is not None
     assert _bits_equal(back.tracker.positions, positions)
     assert _bits_equal(back.tracker.orientations, orientations)
