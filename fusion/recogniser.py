@@ -554,36 +554,21 @@ class TaskRecogniser:
                 place.fail("tables", f"{model.n_steps_} steps (n_steps)",
                            f"shape {table.tables_.shape}")
             model.tables_[family] = table
-        model.kernel_ = None
-        if config.kernel or not fields.is_null("kernel"):
-            kernel = KernelSequenceModel.from_dict(fields.raw("kernel"), source,
-                                                   fields.path("kernel"))
-            part = fields.sub("kernel")
-            part.same("classes", kernel.classes_, classes, "the recogniser's classes")
-            if kernel.references_.shape[1] != model.n_steps_:
-                part.fail("references", f"{model.n_steps_} steps (n_steps)",
-                          f"shape {kernel.references_.shape}")
-            model.kernel_ = kernel
-        if model.kernel_ is not None and not config.kernel:
-            fields.fail("kernel", "null (config.kernel is false)", "an object")
-        model.neighbours_ = None
-        if config.neighbours or not fields.is_null("neighbours"):
-            neighbours = StateNeighbours.from_dict(fields.raw("neighbours"), source,
-                                                   fields.path("neighbours"))
-            fields.sub("neighbours").same("classes", neighbours.classes_, classes,
-                                          "the recogniser's classes")
-            model.neighbours_ = neighbours
-        if model.neighbours_ is not None and not config.neighbours:
-            fields.fail("neighbours", "null (config.neighbours is false)", "an object")
-        model.logistic_ = None
-        if config.logistic or not fields.is_null("logistic"):
-            logistic = StateLogistic.from_dict(fields.raw("logistic"), source,
-                                               fields.path("logistic"))
-            fields.sub("logistic").same("classes", logistic.classes_, classes,
-                                        "the recogniser's classes")
-            model.logistic_ = logistic
-        if model.logistic_ is not None and not config.logistic:
-            fields.fail("logistic", "null (config.logistic is false)", "an object")
+        parts: tuple[tuple[str, Any], ...] = (
+            ("kernel", KernelSequenceModel), ("neighbours", StateNeighbours),
+            ("logistic", StateLogistic))
+        for key, kind in parts:
+            part = None
+            if getattr(config, key) or not fields.is_null(key):
+                if not getattr(config, key):
+                    fields.fail(key, f"null (config.{key} is false)", "an object")
+                part = kind.from_dict(fields.raw(key), source, fields.path(key))
+                place = fields.sub(key)
+                place.same("classes", part.classes_, classes, "the recogniser's classes")
+                if key == "kernel" and part.references_.shape[1] != model.n_steps_:
+                    place.fail("references", f"{model.n_steps_} steps (n_steps)",
+                               f"shape {part.references_.shape}")
+            setattr(model, f"{key}_", part)
         names = model.model_names()
         if not names:
             fields.fail("families", "at least one model (a family, kernel or neighbours)",
