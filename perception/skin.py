@@ -6,6 +6,16 @@ from faces found with Haar-like features, a hue histogram (30 bins over OpenCV's
 Pixels too grey or too dark to carry a reliable hue are masked out (low S/V).
 The skin-probability map is the histogram back-projected onto a frame, scaled
 so that its most likely hue maps to 255 (002: P_u = min(255 q_u / max(q), 255)).
+
+Against the scene's own colours (:meth:`SkinModel.against_background`): a
+hue alone cannot tell skin from a pale wood table or a skin-hued box, and the
+saturation floor that keeps grey out drops pale skin under bright light. So
+for each video a hue x saturation histogram of the background (the first
+frame outside the face) is set against the same histogram of the skin, and
+the map is the posterior of skin with equal priors,
+``255 * P(c | skin) / (P(c | skin) + P(c | background))``: a colour counts as
+skin where it is likelier on the skin than in the scene (map 128, the
+likelihood ratio 1), whatever its saturation, so the grey floor can be low.
 """
 
 from __future__ import annotations
@@ -32,6 +42,9 @@ Box = tuple[int, int, int, int]
 HUE_RANGE = (0.0, 180.0)
 #: Version of the JSON written by :meth:`SkinModel.save`.
 FORMAT_VERSION = 1
+#: Map value from which a pixel counts as skin against the background: the
+#: posterior 0.5, where skin and background are equally likely (ratio 1).
+RATIO_THRESHOLD = 128
 
 
 @dataclass(frozen=True)
@@ -67,6 +80,17 @@ class SkinConfig:
     face_detect_width_px : int
         Frames wider than this are halved (repeatedly) before the cascade runs,
         which makes face search a few times cheaper at no loss for a webcam face.
+    saturation_bins : int
+        Saturation bins (over 0-256) of the hue x saturation histograms of the
+        skin-against-background model (16).
+    ratio_min_saturation : int
+        The grey floor of that model: pixels with S below this have no hue
+        (16 of 255; grey that the background holds scores as background
+        anyway, so the floor only drops noise, not pale skin).
+    ratio_smoothing_bins : float
+        Both histograms are smoothed by a Gaussian of this many bins (hue
+        wraps round): a face gives a few hundred pixels for 480 bins, and the
+        hand is a bin away from the face under the camera's drift.
     """
 
     hue_bins: int = 30
@@ -80,6 +104,9 @@ class SkinConfig:
     face_frames: int = 10
     faces_needed: int = 1
     face_detect_width_px: int = 640
+    saturation_bins: int = 16
+    ratio_min_saturation: int = 16
+    ratio_smoothing_bins: float = 1.0
 
 
 _CASCADE: cv2.CascadeClassifier | None = None
@@ -160,13 +187,23 @@ class SkinModel:
         The learned hue distribution (sums to 1).
     face_boxes_ : list of (x, y, w, h)
         The faces :meth:`fit_faces` learned from, one per frame that had one.
+    skin_hs_ : ndarray, shape (hue_bins, saturation_bins), float, or None
+        The skin's hue x saturation distribution (sums to 1), smoothed; a
+        model read from a file has its hue histogram spread evenly over the
+        saturations above ``min_saturation``.
+    background_hs_ : ndarray, same shape, or None
+        The scene's distribution once :meth:`against_background` set it;
+        then :meth:`back_project` maps the posterior of skin.
     """
 
     def __init__(self, config: SkinConfig = SkinConfig()) -> None:
         self.config = config
         self.histogram_: np.ndarray | None = None
         self.face_boxes_: list[Box] = []
+        self.skin_hs_: np.ndarray | None = None
+        self.background_hs_: np.ndarray | None = None
         self._lut: np.ndarray | None = None
+        self._ratio_lut: np.ndarray | None = None
 
     # ------------------------------------------------------------------ fitting
     def _hsv_mask(self, hsv: np.ndarray) -> np.ndarray:
@@ -182,6 +219,85 @@ class SkinModel:
             valid = cv2.bitwise_and(valid, np.where(mask > 0, 255, 0).astype(np.uint8))
         hist = cv2.calcHist([hsv], [0], valid, [self.config.hue_bins], list(HUE_RANGE))
         return hist.ravel().astype(np.float64)
+
+    def _ratio_mask(self, hsv: np.ndarray) -> np.ndarray:
+        c = self.config
+        return cv2.inRange(
+            hsv, (0, c.ratio_min_saturation, c.min_value), (180, 255, c.max_value)
+        )
+
+    def _hs_counts(self, bgr: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
+        """Hue x saturation counts of the pixels above the ratio model's grey floor."""
+        hsv = cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV)
+        valid = self._ratio_mask(hsv)
+        if mask is not None:
+            valid = cv2.bitwise_and(valid, np.where(mask > 0, 255, 0).astype(np.uint8))
+        c = self.config
+        hist = cv2.calcHist([hsv], [0, 1], valid, [c.hue_bins, c.saturation_bins],
+                            [*HUE_RANGE, 0.0, 256.0])
+        return np.asarray(hist, dtype=np.float64)
+
+    def _smoothed(self, counts: np.ndarray) -> np.ndarray:
+        """A distribution (sums to 1) smoothed over neighbouring bins; hue wraps round."""
+        sigma = self.config.ratio_smoothing_bins
+        if sigma > 0:
+            pad = int(np.ceil(3 * sigma))
+            wrapped = np.pad(counts, ((pad, pad), (0, 0)), mode="wrap")
+            counts = cv2.GaussianBlur(wrapped, (0, 0), sigma, borderType=cv2.BORDER_REPLICATE)
+            counts = counts[pad:-pad]
+        total = float(counts.sum())
+        return counts / total if total > 0 else counts
+
+    def _set_skin_hs(self, counts: np.ndarray | None) -> None:
+        """The skin's hue x saturation distribution; from the hue histogram when
+        no pixels are given (a model read from a file)."""
+        c = self.config
+        if counts is None or counts.sum() <= 0:
+            assert self.histogram_ is not None
+            edges = np.arange(c.saturation_bins + 1) * 256.0 / c.saturation_bins
+            above = np.clip((edges[1:] - c.min_saturation) / np.diff(edges), 0.0, 1.0)
+            counts = self.histogram_[:, None] * above[None, :]
+        self.skin_hs_ = self._smoothed(counts)
+        self.background_hs_ = None
+        self._ratio_lut = None
+
+    def against_background(self, frame_bgr: np.ndarray,
+                           exclude: Sequence[Box] = ()) -> SkinModel:
+        """This model set against a scene's colours: a new model whose map is
+        the posterior of skin (this one is unchanged).
+
+        Parameters
+        ----------
+        frame_bgr : ndarray, shape (h, w, 3), uint8
+            A frame of the scene (the video's first).
+        exclude : sequence of (x, y, w, h), px
+            Left out of the background (the face the skin was learned from).
+
+        Returns
+        -------
+        SkinModel
+            Its :meth:`back_project` maps ``255 P(c|skin) / (P(c|skin) +
+            P(c|background))`` for the pixel's hue x saturation bin ``c``, 0
+            under the grey floor; :meth:`threshold` is then 128, the ratio 1.
+        """
+        self._table()
+        mask = np.full(frame_bgr.shape[:2], 255, np.uint8)
+        for x, y, w, h in exclude:
+            mask[max(0, int(y)) : max(0, int(y + h)), max(0, int(x)) : max(0, int(x + w))] = 0
+        model = SkinModel(self.config)
+        model.histogram_, model._lut = self.histogram_, self._lut
+        model.face_boxes_ = list(self.face_boxes_)
+        model.skin_hs_ = self.skin_hs_
+        background = self._smoothed(self._hs_counts(frame_bgr, mask))
+        model.background_hs_ = background
+        assert self.skin_hs_ is not None
+        skin = self.skin_hs_
+        # 255 (1 - 1 / ratio) where skin is the likelier: 0 at and below the
+        # ratio 1, so a scene colour that is as likely skin as not (a pale
+        # table) weighs nothing in CAMShift's moments, 128 at the ratio 2
+        excess = np.clip(1.0 - background / np.maximum(skin, 1e-12), 0.0, 1.0)
+        model._ratio_lut = (255.0 * excess).astype(np.float32)
+        return model
 
     def _set_histogram(self, counts: np.ndarray, source: str = "skin sample") -> None:
         total = float(counts.sum())
@@ -225,6 +341,7 @@ class SkinModel:
             When none of the frames searched holds a face.
         """
         histograms, boxes, searched = [], [], 0
+        hs_histograms: list[np.ndarray] = []
         for frame in frames:
             if searched >= self.config.face_frames:
                 break
@@ -240,11 +357,15 @@ class SkinModel:
             if counts.sum() > 0:
                 histograms.append(counts / counts.sum())
                 boxes.append(faces[0])
+            hs = self._hs_counts(frame[y : y + h, x : x + w])
+            if hs.sum() > 0:
+                hs_histograms.append(hs / hs.sum())
             if len(histograms) >= self.config.faces_needed:
                 break
         if not histograms:
             raise NoFaceFound(source, searched)
         self._set_histogram(np.mean(histograms, axis=0))
+        self._set_skin_hs(np.mean(hs_histograms, axis=0) if hs_histograms else None)
         self.face_boxes_ = boxes
         return self
 
@@ -272,6 +393,7 @@ class SkinModel:
                 f"got {image.shape} {image.dtype}"
             )
         self._set_histogram(self._hue_histogram(image, mask), source)
+        self._set_skin_hs(self._hs_counts(image, mask))
         self.face_boxes_ = []
         return self
 
@@ -295,6 +417,8 @@ class SkinModel:
         """
         if not 0 < coverage <= 1:
             raise ValueError(f"coverage: expected a value in (0, 1], got {coverage}")
+        if self._ratio_lut is not None:
+            return RATIO_THRESHOLD
         values = np.sort(self._table().ravel())[::-1]
         assert self.histogram_ is not None
         mass = np.sort(self.histogram_)[::-1]
@@ -327,6 +451,10 @@ class SkinModel:
         """
         table = self._table()
         hsv = cv2.cvtColor(frame_bgr, cv2.COLOR_BGR2HSV)
+        if self._ratio_lut is not None:
+            prob = cv2.calcBackProject([hsv], [0, 1], self._ratio_lut,
+                                       [*HUE_RANGE, 0.0, 256.0], 1)
+            return cv2.bitwise_and(prob, self._ratio_mask(hsv))
         prob = cv2.calcBackProject([hsv], [0], table, list(HUE_RANGE), 1)
         return cv2.bitwise_and(prob, self._hsv_mask(hsv))
 
@@ -390,4 +518,5 @@ class SkinModel:
             )
         model = cls(config)
         model._set_histogram(np.asarray(hist, dtype=np.float64))
+        model._set_skin_hs(None)
         return model

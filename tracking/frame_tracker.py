@@ -64,6 +64,11 @@ class TrackConfig:
         Telling the acting hand from resting skin, ``--hand``.
     skin : SkinConfig
         Used when the skin model is learned from the video's faces.
+    against_background : bool
+        Set the skin model against the first frame's colours outside the
+        face (:meth:`perception.skin.SkinModel.against_background`): the map
+        is the posterior of skin, 128 the threshold. False keeps 002's hue
+        histogram with ``skin_coverage``'s threshold.
     """
 
     predictor: str = "holt"
@@ -77,6 +82,7 @@ class TrackConfig:
     camshift: CamshiftConfig = field(default_factory=CamshiftConfig)
     hand_choice: HandChoiceConfig = field(default_factory=HandChoiceConfig)
     skin: SkinConfig = field(default_factory=SkinConfig)
+    against_background: bool = True
 
     def __post_init__(self) -> None:
         if self.predictor not in ("holt", "kalman"):
@@ -192,18 +198,24 @@ class FrameTracker:
         The video, named in errors.
     watch : ObjectWatch or None
         Follows the object (None: no object template).
+    background : ndarray, shape (h, w, 3), uint8, or None
+        A frame of the scene (the first) the skin model is set against when
+        ``config.against_background``.
     """
 
     def __init__(self, config: TrackConfig, skin: SkinModel,
                  constraints: KinematicConstraints, face: Box | None,
                  frame_size: tuple[int, int], video_fps: float, source: str,
-                 watch: ObjectWatch | None = None) -> None:
+                 watch: ObjectWatch | None = None,
+                 background: np.ndarray | None = None) -> None:
+        face_out = None if face is None else _face_exclusion(face, config.face_grow, frame_size)
+        if config.against_background and background is not None:
+            skin = skin.against_background(background, [] if face_out is None else [face_out])
         self.config, self.skin, self.constraints = config, skin, constraints
         self.frame_size, self.video_fps, self.source = frame_size, video_fps, source
         self.step = config.work_step
         self.work_size = (frame_size[0] // self.step, frame_size[1] // self.step)
         self.face = None if face is None else _to_work(face, self.step)
-        face_out = None if face is None else _face_exclusion(face, config.face_grow, frame_size)
         self.face_out = None if face_out is None else _to_work(face_out, self.step)
         self.skin_threshold = skin.threshold(config.skin_coverage)
         self.camshift = replace(config.camshift.scaled(config.work_scale),

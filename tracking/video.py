@@ -169,7 +169,7 @@ def track_video(
         watch = None if locator is None else ObjectWatch(locator, config.object_watch,
                                                          frame_size)
         loop = FrameTracker(config, skin, constraints, face, frame_size, video_fps, source,
-                            watch)
+                            watch, background=first[0])
         index = 0
         frame = first[0]
         while True:
