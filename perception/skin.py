@@ -12,10 +12,11 @@ hue alone cannot tell skin from a pale wood table or a skin-hued box, and the
 saturation floor that keeps grey out drops pale skin under bright light. So
 for each video a hue x saturation histogram of the background (the first
 frame outside the face) is set against the same histogram of the skin, and
-the map is the posterior of skin with equal priors,
-``255 * P(c | skin) / (P(c | skin) + P(c | background))``: a colour counts as
-skin where it is likelier on the skin than in the scene (map 128, the
-likelihood ratio 1), whatever its saturation, so the grey floor can be low.
+the map is ``255 (1 - P(c | background) / P(c | skin))`` where the
+likelihood ratio exceeds 1, else 0: a colour as likely in the scene as on the
+skin (a pale table) weighs nothing in CAMShift's moments, and one likelier on
+the skin counts whatever its saturation, so the grey floor can be low. A
+pixel is skin from 128, the ratio 2.
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ HUE_RANGE = (0.0, 180.0)
 #: Version of the JSON written by :meth:`SkinModel.save`.
 FORMAT_VERSION = 1
 #: Map value from which a pixel counts as skin against the background: the
-#: posterior 0.5, where skin and background are equally likely (ratio 1).
+#: colour is twice as likely on the skin as in the scene (likelihood ratio 2).
 RATIO_THRESHOLD = 128
 
 
@@ -193,7 +194,7 @@ class SkinModel:
         saturations above ``min_saturation``.
     background_hs_ : ndarray, same shape, or None
         The scene's distribution once :meth:`against_background` set it;
-        then :meth:`back_project` maps the posterior of skin.
+        then :meth:`back_project` maps the likelihood ratio.
     """
 
     def __init__(self, config: SkinConfig = SkinConfig()) -> None:
@@ -263,8 +264,8 @@ class SkinModel:
 
     def against_background(self, frame_bgr: np.ndarray,
                            exclude: Sequence[Box] = ()) -> SkinModel:
-        """This model set against a scene's colours: a new model whose map is
-        the posterior of skin (this one is unchanged).
+        """This model set against a scene's colours: a new model whose map
+        follows the likelihood ratio of skin to scene (this one is unchanged).
 
         Parameters
         ----------
@@ -276,9 +277,10 @@ class SkinModel:
         Returns
         -------
         SkinModel
-            Its :meth:`back_project` maps ``255 P(c|skin) / (P(c|skin) +
-            P(c|background))`` for the pixel's hue x saturation bin ``c``, 0
-            under the grey floor; :meth:`threshold` is then 128, the ratio 1.
+            Its :meth:`back_project` maps ``255 (1 - P(c|background) /
+            P(c|skin))`` for the pixel's hue x saturation bin ``c`` where
+            that is positive, else 0 (and 0 under the grey floor);
+            :meth:`threshold` is then 128, the ratio 2.
         """
         self._table()
         mask = np.full(frame_bgr.shape[:2], 255, np.uint8)

@@ -67,7 +67,8 @@ class TrackConfig:
     against_background : bool
         Set the skin model against the first frame's colours outside the
         face (:meth:`perception.skin.SkinModel.against_background`): the map
-        is the posterior of skin, 128 the threshold. False keeps 002's hue
+        follows the likelihood ratio of skin to scene, 128 (the ratio 2) the
+        threshold. False keeps 002's hue
         histogram with ``skin_coverage``'s threshold.
     """
 
