@@ -39,16 +39,23 @@ from __future__ import annotations
 import contextlib
 import copyreg
 import enum
-import multiprocessing
 import os
 import re
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass
 from itertools import islice
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
+
+if TYPE_CHECKING:
+    import multiprocessing.context
+    import multiprocessing.process
+    from concurrent.futures import Future, ProcessPoolExecutor
+
+# multiprocessing and concurrent.futures are imported by the local pool that
+# uses them: a run in this process (--jobs 1, the default) does not pay for
+# them (10-15 ms of every command's start-up)
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -292,6 +299,8 @@ def _pool_context(preload: Sequence[str]) -> multiprocessing.context.BaseContext
     CPU per worker under spawn). The server lives as long as this process, so
     later pools start faster still; its preload list is the first pool's.
     """
+    import multiprocessing
+
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return multiprocessing.get_context("spawn")
     context = multiprocessing.get_context("forkserver")
@@ -312,6 +321,9 @@ def _pool_map(task: Callable[..., R], items: Iterable[T], processes: int, shared
     # workers with two BLAS threads each took 43.9 s of CPU for 32.9 s of work,
     # 0.78x the wall time of --jobs 1 (bench_parallel, idle machine). A value
     # the user set is kept.
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
     for name in BLAS_THREAD_VARIABLES:
         os.environ.setdefault(name, "1")
     context = _pool_context(preload)
@@ -364,6 +376,8 @@ def _stop(pool: ProcessPoolExecutor, pending: deque[Future[Any]],
     A task already running would otherwise be waited for; its result is not
     wanted. The pool's processes are the children started since ``before``.
     """
+    import multiprocessing
+
     for future in pending:
         future.cancel()
     pool.shutdown(wait=False, cancel_futures=True)

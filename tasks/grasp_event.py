@@ -159,7 +159,9 @@ def grasp_frame(
     seen = np.flatnonzero(np.isfinite(object_center).all(axis=1))
     if seen.size == 0:
         return first
-    size = float(np.nanmedian(outline_size(corners[seen])))
+    # the outlines of the frames where the object was seen are all finite: the
+    # plain median (np.nanmedian of so few values imports numpy.ma, 8 ms of start-up)
+    size = float(np.median(outline_size(corners[seen])))
     with np.errstate(invalid="ignore"):
         moved = np.hypot(*(object_center - object_center[seen[0]]).T) \
             > config.object_moved_sizes * size
