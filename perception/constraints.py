@@ -266,11 +266,12 @@ class KinematicConstraints:
 def clip_box(box: tuple[float, float, float, float], frame_size: tuple[int, int]) -> Box:
     """Round a box to whole pixels and clip it to the frame (at least 1 px), px."""
     width, height = frame_size
-    x, y, w, h = (float(v) for v in box)
-    # plain min/max: numpy's clip costs ~50 us a call on scalars, and this runs
-    # several times a frame
-    x0 = min(max(int(round(x)), 0), width - 1)
-    y0 = min(max(int(round(y)), 0), height - 1)
-    x1 = min(max(int(round(x + w)), x0 + 1), width)
-    y1 = min(max(int(round(y + h)), y0 + 1), height)
+    x, y, w, h = box
+    x, y, w, h = float(x), float(y), float(w), float(h)
+    # plain min/max (numpy's clip costs ~50 us a call on scalars) and round()
+    # of a float, already an int: this runs about ten times a frame
+    x0 = min(max(round(x), 0), width - 1)
+    y0 = min(max(round(y), 0), height - 1)
+    x1 = min(max(round(x + w), x0 + 1), width)
+    y1 = min(max(round(y + h), y0 + 1), height)
     return (x0, y0, x1 - x0, y1 - y0)

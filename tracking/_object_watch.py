@@ -120,11 +120,15 @@ class ObjectWatch:
         self._last_good = -(10**9)
         self._last_follow = -(10**9)
         self._unmoved = False
+        self._derived_of: np.ndarray | None = None  # the outline _derived_cache is of
+        self._derived_cache: tuple[np.ndarray, Box] = (np.zeros(2), (0, 0, 1, 1))
 
     @property
     def center(self) -> np.ndarray | None:
         """Object centre, shape (2,), px, or None."""
-        return None if self.corners is None else self.corners.mean(axis=0) + self._center_offset
+        if self.corners is None:
+            return None
+        return self._derived()[0].copy()
 
     @property
     def size(self) -> float:
@@ -136,9 +140,23 @@ class ObjectWatch:
         """Axis-aligned box around the outline, px."""
         if self.corners is None:
             return None
-        x0, y0 = np.floor(self.corners.min(axis=0))
-        x1, y1 = np.ceil(self.corners.max(axis=0))
-        return clip_box((x0, y0, x1 - x0, y1 - y0), self.frame_size)
+        return self._derived()[1]
+
+    def _derived(self) -> tuple[np.ndarray, Box]:
+        """The centre and the box of the current outline, computed once per outline.
+
+        They are read several times a frame, and the outline changes only where
+        a new array is assigned to ``corners`` (never in place).
+        """
+        corners = self.corners
+        assert corners is not None
+        if self._derived_of is not corners:
+            x0, y0 = np.floor(corners.min(axis=0))
+            x1, y1 = np.ceil(corners.max(axis=0))
+            box = clip_box((x0, y0, x1 - x0, y1 - y0), self.frame_size)
+            self._derived_cache = (corners.mean(axis=0) + self._center_offset, box)
+            self._derived_of = corners
+        return self._derived_cache
 
     # ---------------------------------------------------------------- SIFT
     def _detect(self, index: int, frame: np.ndarray) -> None:
@@ -164,6 +182,7 @@ class ObjectWatch:
         center = getattr(found, "center", None)  # a stand-in locator may give none
         self._center_offset = np.zeros(2) if center is None else \
             np.asarray(center, dtype=np.float64).reshape(2) - corners.mean(axis=0)
+        self._derived_of = None
         self.inliers = int(found.inliers)
         self._last_detect = self._last_good = index
         self._take_template(frame)
@@ -247,9 +266,11 @@ class ObjectWatch:
         region = cv2.resize(grey, None, fx=s, fy=s, interpolation=cv2.INTER_AREA)
         if region.shape[0] < th or region.shape[1] < tw:
             return 0.0
-        here = np.array([(x - rx) * s, (y - ry) * s]).round().astype(int)
-        here = np.clip(here, 0, [region.shape[1] - tw, region.shape[0] - th])
-        window = region[here[1] : here[1] + th, here[0] : here[0] + tw]
+        # where the template was, in the region (plain min / max: np.clip costs
+        # more than the match here)
+        hx = min(max(round((x - rx) * s), 0), region.shape[1] - tw)
+        hy = min(max(round((y - ry) * s), 0), region.shape[0] - th)
+        window = region[hy : hy + th, hx : hx + tw]
         score_here = self._score(window)
         if score_here >= c.unchanged_ncc:
             return score_here

@@ -272,7 +272,11 @@ class CamshiftTracker:
         limits = self._limits(frame_size)
         candidate: Candidate | None = None
         if self.window is not None and self.lost_frames == 0:
-            size = np.clip(np.asarray(self.window[2:], float), limits.min_size, limits.max_size)
+            # the window's size clipped to the limits (plain min / max: np.clip
+            # costs several times more on two numbers)
+            size = np.array([min(max(float(v), float(lo)), float(hi)) for v, lo, hi in
+                             zip(self.window[2:], limits.min_size, limits.max_size,
+                                 strict=True)])
             candidate = self._camshift(prob, centered(predicted, size, frame_size), limits)
             candidate = self._gated(candidate, predicted, 0, frame_size)
         if candidate is None:

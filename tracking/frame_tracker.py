@@ -326,7 +326,7 @@ class FrameTracker:
             patch = frame[y * step : (y + h) * step, x * step : (x + w) * step]
             if step > 1:
                 patch = cv2.resize(patch, (w, h), interpolation=cv2.INTER_AREA)
-            patch = cv2.transform(patch, np.diag(self.chooser.gains))
+            patch = cv2.transform(patch, self.chooser.gain_matrix)
             prob[y : y + h, x : x + w] = self.skin.back_project(patch)
         self.chooser.suppress(prob, step, self.hand_box if self.hand_box is not None
                               else self.start_box)

@@ -159,12 +159,18 @@ class HandChooser:
         self.background: np.ndarray | None = None
         self.reference: np.ndarray | None = None
         self.gains = np.ones(3)
+        #: ``gains`` as the diagonal matrix cv2.transform applies to a BGR image
+        self.gain_matrix = np.diag(self.gains)
         self.still = np.full((self.size[1], self.size[0]), config.still_frames, np.int32)
         self.skin_map = np.zeros((self.size[1], self.size[0]), np.uint8)
         self.moving = np.zeros_like(self.skin_map, dtype=bool)
+        self._moving_map: np.ndarray = np.zeros_like(self.skin_map)  # self.moving as 0 / 1
         self.blobs: list[Blob] = []
         #: the skin blobs' labels in the scene map (0: not skin)
         self.labels = np.zeros((self.size[1], self.size[0]), np.int32)
+        self._label_count = 1  # labels' values are below it
+        self._skin = np.zeros_like(self.moving)  # skin_map >= skin_threshold
+        self._resting = np.zeros_like(self.moving)  # resting skin (see suppress)
         self._switch_count = 0
         self._kernel = np.ones((3, 3), np.uint8)
         self._hand_area = float(np.prod(limits.mean_size)) * 0.6  # a hand fills ~60 % of its box
@@ -186,16 +192,20 @@ class HandChooser:
     def observe(self, frame: np.ndarray, tracked: Box | None) -> None:
         """Take in one frame; ``tracked`` is the current hand window (frame px) or None."""
         c = self.config
-        # every scene_step-th pixel: a tenth of INTER_AREA's cost, and the noise
-        # it keeps is what the opening below removes
+        # the middle pixel (s // 2, s // 2) of every s x s block: a tenth of
+        # INTER_AREA's cost, and the noise it keeps is what the opening below
+        # removes. A resize by the whole factor s with INTER_NEAREST_EXACT picks
+        # exactly those pixels, in a sixth of the time of numpy's strided copy.
         s = c.scene_step
         width, height = self.size
-        small = np.ascontiguousarray(frame[s // 2 :: s, s // 2 :: s][:height, :width])
+        small = cv2.resize(frame[: height * s, : width * s], (width, height),
+                           interpolation=cv2.INTER_NEAREST_EXACT)
         means = np.asarray(cv2.mean(small)[:3])
         if self.reference is None:
             self.reference = means
         self.gains = self.reference / np.maximum(means, 1.0)
-        small = cv2.transform(small, np.diag(self.gains))
+        self.gain_matrix = np.diag(self.gains)
+        small = cv2.transform(small, self.gain_matrix)
         window = self._window(tracked)
         if self.background is None:
             self.background = small.astype(np.float32)
@@ -209,6 +219,7 @@ class HandChooser:
         moving = cv2.morphologyEx((diff > c.motion_levels).astype(np.uint8), cv2.MORPH_OPEN,
                                   self._kernel)
         self.moving = moving > 0
+        self._moving_map = moving
         keep = None
         if window is not None:
             x, y, w, h = window
@@ -217,20 +228,31 @@ class HandChooser:
         if keep is not None and window is not None:
             x, y, w, h = window
             self.background[y : y + h, x : x + w] = keep
-        self.still = np.where(self.moving, 0, np.minimum(self.still + 1, 10**6)).astype(np.int32)
+        # frames each scene pixel has been background, in place
+        still = self.still
+        np.add(still, 1, out=still)
+        np.minimum(still, 10**6, out=still)
+        still[self.moving] = 0
         prob = self.skin.back_project(small)
         if self.face_out is not None:
             x, y, w, h = self.face_out
             prob[y : y + h, x : x + w] = 0
         self.skin_map = prob
-        self.blobs = self._blobs(prob >= self.skin_threshold)
+        self._skin = prob >= self.skin_threshold
+        # skin that has been background long enough to be a resting thing
+        self._resting = (self.still >= c.still_frames) & self._skin
+        self.blobs = self._blobs(self._skin)
 
     def _blobs(self, mask: np.ndarray) -> list[Blob]:
         s = self.config.scene_step
         count, labels, stats, centroids = cv2.connectedComponentsWithStats(
             mask.astype(np.uint8), connectivity=8)
         self.labels = np.asarray(labels, dtype=np.int32)
-        ys, xs = np.nonzero(self.moving)
+        self._label_count = count
+        # the moving pixels' x, y in row order, as np.nonzero gives them (half its cost)
+        found = cv2.findNonZero(self._moving_map)
+        xs, ys = (found[:, 0, 0], found[:, 0, 1]) if found is not None else \
+            (np.zeros(0, np.intp), np.zeros(0, np.intp))
         moving_labels = labels[ys, xs]
         moving = np.bincount(moving_labels, minlength=count)
         sum_x = np.bincount(moving_labels, weights=xs, minlength=count)
@@ -272,14 +294,14 @@ class HandChooser:
         blob in the window moves, all of it is kept.
         """
         c = self.config
-        skin = self.skin_map >= self.skin_threshold
-        resting = (self.still >= c.still_frames) & skin
+        # both maps change only when a frame is observed; this runs every frame
+        skin, resting = self._skin, self._resting.copy()
         window = self._window(tracked)
         if window is not None:
             x, y, w, h = window
             labels = self.labels[y : y + h, x : x + w]
             moving = labels[self.moving[y : y + h, x : x + w] & skin[y : y + h, x : x + w]]
-            counts = np.bincount(moving, minlength=int(labels.max()) + 1)
+            counts = np.bincount(moving, minlength=self._label_count)
             counts[0] = 0
             least = c.mover_hand_area * self._hand_area / (c.scene_step * c.scene_step)
             active = counts >= 0.25 * least
