@@ -13,14 +13,12 @@ from __future__ import annotations
 
 import os
 import re
-from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
 from datasets._text import Table, read_table, read_text
 from datasets.errors import LogParseError
-from datasets.output import atomic_write
 from datasets.rotations import matrix_to_quaternion
 from datasets.session import Event, Session, TrackerStream
 
@@ -201,49 +199,3 @@ def read_res(path: _Path) -> tuple[Event, ...]:
     return tuple(
         Event(RES_EVENT, float("nan"), (float(x), float(y), float(z))) for x, y, z in points
     )
-
-
-def write_traj(
-    path: _Path,
-    positions: np.ndarray,
-    rotations: np.ndarray,
-    events: Sequence[Sequence[float]] | np.ndarray | None = None,
-) -> None:
-    """Write a ``.traj`` file (and ``<path>.res`` when ``events`` is given).
-
-    Parameters
-    ----------
-    path : path-like
-    positions : ndarray, shape (n, 3), metres
-    rotations : ndarray, shape (n, 3, 3), rotation matrices
-    events : array-like, shape (m, 3), optional
-        Positions of the changes on the table, metres.
-
-    Raises
-    ------
-    ValueError
-        When the shapes do not match.
-    """
-    positions = np.asarray(positions, dtype=float)
-    rotations = np.asarray(rotations, dtype=float)
-    n = positions.shape[0]
-    if positions.shape != (n, 3) or rotations.shape != (n, 3, 3):
-        raise ValueError(
-            "positions (n, 3) and rotations (n, 3, 3) expected, "
-            f"got {positions.shape} and {rotations.shape}"
-        )
-    matrices = np.zeros((n, 4, 4))
-    matrices[:, :3, :3] = rotations
-    matrices[:, :3, 3] = positions
-    matrices[:, 3, 3] = 1.0
-    # 9 significant digits keep a round trip well below the tracker's resolution.
-    samples = [
-        "\n".join(" ".join(f"{v:.9g}" for v in row) for row in m) + "\n\n"
-        for m in matrices.tolist()
-    ]
-    with atomic_write(path, "w") as handle:
-        handle.write("".join(samples))
-    if events is not None:
-        points = np.asarray(events, dtype=float).reshape(-1, 3)
-        with atomic_write(f"{os.fspath(path)}.res", "w") as handle:
-            handle.write("".join(f"{x:.9g} {y:.9g} {z:.9g}\n" for x, y, z in points.tolist()))

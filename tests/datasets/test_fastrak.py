@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 from datasets.errors import DatasetError, LogParseError
-from datasets.fastrak import read_traj, traj_labels, write_traj
+from datasets.fastrak import read_traj, traj_labels
 from datasets.rotations import quaternion_to_matrix
+from tests.datasets.traj_files import write_traj
 
 H = math.sqrt(0.5)
 

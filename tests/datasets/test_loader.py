@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 
 from datasets.errors import DatasetError, LogParseError
-from datasets.fastrak import write_traj
 from datasets.folder import write_raw_folder
 from datasets.liberty import write_liberty_ascii
 from datasets.loader import VIDEO_SUFFIXES, find_inputs, load_session, load_sessions, load_source
 from datasets.mcap_io import read_session_mcap, write_session_mcap
 from datasets.rotations import canonical_quaternion
 from datasets.session import Session, TrackerStream
+from tests.datasets.traj_files import write_traj
 
 
 def tracker(rng: np.random.Generator, roles: tuple[str, ...], n: int = 48) -> TrackerStream:

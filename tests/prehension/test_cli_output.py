@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from datasets.fastrak import write_traj
 from datasets.mcap_io import read_session_mcap
+from tests.datasets.traj_files import write_traj
 from tests.prehension._cli import assert_one_line_error, run
 
 # Ctrl-C raises KeyboardInterrupt in the command even when this suite runs with SIGINT
