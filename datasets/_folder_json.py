@@ -11,11 +11,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, TypeVar
 
-import numpy as np
-
 from datasets.errors import SessionFormatError
 from datasets.liberty import FIELD_WIDTHS
-from datasets.session import Event, Phase, Session
 
 T = TypeVar("T")
 
@@ -103,57 +100,3 @@ def stations(path: Path, block: Mapping[str, Any]) -> dict[str, str] | None:
                                  'an object of station number to role, e.g. {"1": "thumb"}')
     # Liberty station tokens may carry leading zeros ("01"); the readers key on "1".
     return {str(int(k)): v for k, v in value.items()}
-
-
-def _xyz(path: Path, field: str, value: Any) -> tuple[float, float, float]:
-    if not isinstance(value, list) or len(value) != 3 or not all(_is_number(v) for v in value):
-        raise SessionFormatError(path, field, "[x, y, z] in metres")
-    return (float(value[0]), float(value[1]), float(value[2]))
-
-
-def truth(
-    path: Path, value: Any
-) -> tuple[tuple[Phase, ...], tuple[Event, ...], np.ndarray | None]:
-    """Phases, events and object position of the ``truth`` extension (empty when absent)."""
-    if value is None:
-        return (), (), None
-    if not isinstance(value, dict):
-        raise SessionFormatError(path, "truth", "an object with phases, events, object_position")
-    phases = []
-    for i, p in enumerate(value.get("phases", [])):
-        if (not isinstance(p, dict) or not isinstance(p.get("name"), str)
-                or not _is_number(p.get("start")) or not _is_number(p.get("end"))):
-            raise SessionFormatError(path, f"truth.phases[{i}]", "{name, start, end}")
-        phases.append(Phase(p["name"], float(p["start"]), float(p["end"])))
-    events = []
-    for i, e in enumerate(value.get("events", [])):
-        if (not isinstance(e, dict) or not isinstance(e.get("name"), str)
-                or not (e.get("t") is None or _is_number(e.get("t")))):
-            raise SessionFormatError(path, f"truth.events[{i}]", "{name, t, position}")
-        position = e.get("position")
-        events.append(Event(
-            e["name"], math.nan if e.get("t") is None else float(e["t"]),
-            None if position is None else _xyz(path, f"truth.events[{i}].position", position),
-        ))
-    where = value.get("object_position")
-    object_position = (
-        None if where is None else np.array(_xyz(path, "truth.object_position", where))
-    )
-    return tuple(phases), tuple(events), object_position
-
-
-def truth_entry(session: Session) -> dict[str, Any]:
-    """The ``truth`` object for ``session.json`` (empty when nothing is known)."""
-    out: dict[str, Any] = {}
-    if session.truth_phases:
-        out["phases"] = [{"name": p.name, "start": p.start, "end": p.end}
-                         for p in session.truth_phases]
-    if session.truth_events:
-        out["events"] = [
-            {"name": e.name, "t": None if math.isnan(e.t) else e.t,
-             "position": None if e.position is None else [float(v) for v in e.position]}
-            for e in session.truth_events
-        ]
-    if session.object_position is not None:
-        out["object_position"] = [float(v) for v in session.object_position]
-    return out

@@ -61,7 +61,14 @@ from datasets.recording_time import (
     format_start_time,
     parse_start_time,
 )
-from datasets.session import GloveStream, Session, TactileStream, TrackerStream
+from datasets.session import (
+    GloveStream,
+    Session,
+    TactileStream,
+    TrackerStream,
+    truth_from_json,
+    truth_to_json,
+)
 from datasets.tekscan import read_tekscan, write_tekscan
 
 #: The description file every raw session folder holds.
@@ -123,7 +130,11 @@ def read_raw_folder(folder: _Path) -> Session:
     tactile = None
     if "tekscan" in doc:
         tactile = _read_tekscan(root, path, fj.block(path, doc, "tekscan"), source)
-    phases, events, object_position = fj.truth(path, doc.get("truth"))
+    truth = {} if doc.get("truth") is None else doc["truth"]
+    if not isinstance(truth, dict):
+        raise SessionFormatError(path, "truth", "an object with phases, events, object_position")
+    phases, events, object_position = truth_from_json(
+        path, truth.get("phases"), truth.get("events"), truth.get("object_position"))
     if START_KEY in doc:
         start = doc[START_KEY]
         try:
@@ -320,7 +331,7 @@ def write_raw_folder(
             doc["tekscan"] = {"file": LOG_NAMES["tekscan"], **_offset_entry(offset)}
         if START_KEY in session.source:
             doc[START_KEY] = session.source[START_KEY]
-        truth = fj.truth_entry(session)
+        truth = truth_to_json(session)
         if truth:
             doc["truth"] = truth
         (tmp / SESSION_FILE).write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")

@@ -54,7 +54,6 @@ from __future__ import annotations
 
 import io
 import json
-import math
 import struct
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -82,6 +81,8 @@ from datasets.session import (
     Session,
     TactileStream,
     TrackerStream,
+    truth_from_json,
+    truth_to_json,
 )
 
 #: Version of the metadata key scheme above.
@@ -251,21 +252,11 @@ def _session_metadata(session: Session, path: Path) -> dict[str, str]:
             if not isinstance(value, str):
                 raise SessionFormatError(path, f"{prefix}{key}", "a string")
             meta[_utf8(prefix + key)] = _utf8(value)
-    meta["truth_phases"] = json.dumps(
-        [{"name": p.name, "start": p.start, "end": p.end} for p in session.truth_phases]
-    )
-    meta["truth_events"] = json.dumps(
-        [
-            {
-                "name": e.name,
-                "t": None if math.isnan(e.t) else e.t,
-                "position": None if e.position is None else [float(v) for v in e.position],
-            }
-            for e in session.truth_events
-        ]
-    )
-    if session.object_position is not None:
-        meta["object_position"] = json.dumps([float(v) for v in session.object_position])
+    truth = truth_to_json(session)
+    meta["truth_phases"] = json.dumps(truth.get("phases", []))
+    meta["truth_events"] = json.dumps(truth.get("events", []))
+    if "object_position" in truth:
+        meta["object_position"] = json.dumps(truth["object_position"])
     return meta
 
 
@@ -336,34 +327,15 @@ def _build_session(contents: _Contents) -> Session:
         raise SessionFormatError(path, "session metadata", "a 'session' record with a 'name'")
     labels = {k[6:]: v for k, v in meta.items() if k.startswith("label.")}
     source = {k[7:]: v for k, v in meta.items() if k.startswith("source.")}
-    try:
-        phases = tuple(
-            Phase(str(p["name"]), float(p["start"]), float(p["end"]))
-            for p in json.loads(meta.get("truth_phases", "[]"))
-        )
-    except (ValueError, KeyError, TypeError):
-        raise SessionFormatError(path, "session.truth_phases",
-                                 "a JSON list of {name, start, end}") from None
-    try:
-        events = tuple(
-            Event(
-                str(e["name"]),
-                math.nan if e["t"] is None else float(e["t"]),
-                None if e["position"] is None else _xyz(e["position"]),
-            )
-            for e in json.loads(meta.get("truth_events", "[]"))
-        )
-    except (ValueError, KeyError, TypeError):
-        raise SessionFormatError(path, "session.truth_events",
-                                 "a JSON list of {name, t, position}") from None
-    object_position = None
-    if "object_position" in meta:
+    fields = ("session.truth_phases", "session.truth_events", "session.object_position")
+    truth = []
+    for name in fields:
+        key = name.removeprefix("session.")
         try:
-            object_position = np.array(json.loads(meta["object_position"]), dtype=float)
-        except (ValueError, TypeError):
-            raise SessionFormatError(path, "session.object_position", "[x, y, z]") from None
-        if object_position.shape != (3,):
-            raise SessionFormatError(path, "session.object_position", "[x, y, z]")
+            truth.append(json.loads(meta[key]) if key in meta else None)
+        except ValueError:
+            raise SessionFormatError(path, name, "JSON") from None
+    phases, events, object_position = truth_from_json(path, truth[0], truth[1], truth[2], fields)
     return Session(
         name=meta["name"],
         labels=labels,
@@ -376,11 +348,6 @@ def _build_session(contents: _Contents) -> Session:
         object_position=object_position,
         source=source,
     )
-
-
-def _xyz(values: Sequence[Any]) -> tuple[float, float, float]:
-    x, y, z = (float(v) for v in values)
-    return (x, y, z)
 
 
 def _tracker(contents: _Contents) -> TrackerStream:

@@ -181,6 +181,9 @@ def test_wrong_glove_and_label_fields(tmp_path: Path) -> None:
     folder = write_doc(tmp_path / "tr", {**base, "truth": {"phases": [{"name": "reach"}]}})
     with pytest.raises(SessionFormatError, match=r"'truth\.phases\[0\]'"):
         read_raw_folder(folder)
+    folder = write_doc(tmp_path / "tl", {**base, "truth": {"events": 5}})
+    with pytest.raises(SessionFormatError, match=r"field 'truth\.events': expected a list"):
+        read_raw_folder(folder)
 
 
 def test_no_tracker(tmp_path: Path) -> None:
