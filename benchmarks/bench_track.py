@@ -52,7 +52,7 @@ from datasets.synthetic_video import (
     template_path,
 )
 from tracking.holt import HoltPredictor, fit_holt, one_step_predictions
-from tracking.kalman import KalmanPredictor, fit_kalman, kalman_one_step_predictions
+from tracking.kalman import KalmanPredictor, fit_kalman
 from tracking.video import TrackResult, track_video
 
 SEED = 21
@@ -279,8 +279,8 @@ def predictors(videos: list[tuple[str, Path, VideoTruth]]) -> None:
     train, test = tracks[0::2], tracks[1::2]
     alpha, beta, _ = fit_holt(train)
     q, r, _ = fit_kalman(train)
-    holt_rms = np.mean([rms(s, one_step_predictions(s, alpha, beta)) for s in test])
-    kalman_rms = np.mean([rms(s, kalman_one_step_predictions(s, q, r)) for s in test])
+    holt_rms = np.mean([rms(s, one_step_predictions(s, HoltPredictor(alpha, beta))) for s in test])
+    kalman_rms = np.mean([rms(s, one_step_predictions(s, KalmanPredictor(q, r))) for s in test])
     holt_us = np.mean([per_step_us(lambda: HoltPredictor(alpha, beta), s) for s in test])
     kalman_us = np.mean([per_step_us(lambda: KalmanPredictor(q, r), s) for s in test])
     print("| predictor | fitted parameters | one-step RMS error px | us/step |")

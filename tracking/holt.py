@@ -14,7 +14,9 @@ forecast as ``P = L + T`` and the residual ``y = Y - P``, the level update is
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from collections.abc import Callable
+from functools import partial
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
@@ -117,14 +119,26 @@ class HoltPredictor:
         self.trend = b * (self.level - previous) + (1.0 - b) * self.trend
 
 
-def one_step_predictions(series: np.ndarray, alpha: float, beta: float) -> np.ndarray:
-    """One-step-ahead Holt forecasts of a series, vectorised over its columns.
+class Predictor(Protocol):
+    """What :func:`one_step_predictions` needs: :class:`HoltPredictor` or
+    :class:`tracking.kalman.KalmanPredictor`."""
+
+    @property
+    def initialized(self) -> bool: ...
+
+    def predict(self) -> np.ndarray: ...
+
+    def update(self, z: np.ndarray | None) -> None: ...
+
+
+def one_step_predictions(series: np.ndarray, predictor: Predictor) -> np.ndarray:
+    """One-step-ahead forecasts of a series by a fresh ``predictor``.
 
     Parameters
     ----------
     series : ndarray, shape (n, d) or (n,)
-        Observations; NaN rows are lost frames (bridged by the trend).
-    alpha, beta : float in (0, 1]
+        Observations; NaN rows are lost frames (bridged by the predictor).
+    predictor : a predictor that has seen nothing yet
 
     Returns
     -------
@@ -135,12 +149,31 @@ def one_step_predictions(series: np.ndarray, alpha: float, beta: float) -> np.nd
     y = np.asarray(series, dtype=np.float64)
     flat = y.reshape(len(y), -1)
     out = np.full_like(flat, np.nan)
-    predictor = HoltPredictor(alpha, beta)
     for t, row in enumerate(flat):
         if predictor.initialized:
             out[t] = predictor.predict()
         predictor.update(None if np.isnan(row).any() else row)
     return out.reshape(y.shape)
+
+
+def one_step_mse(tracks: list[np.ndarray], make: Callable[[], Predictor], name: str) -> float:
+    """The one-step-ahead MSE pooled over ``tracks``, a fresh ``make()`` for each.
+
+    Raises
+    ------
+    ValueError
+        When no track has two finite observations (``name``: the model fitted).
+    """
+    squared, count = 0.0, 0
+    for track in tracks:
+        y = np.asarray(track, dtype=np.float64).reshape(len(track), -1)
+        p = one_step_predictions(y, make())
+        ok = np.isfinite(y).all(axis=1) & np.isfinite(p).all(axis=1)
+        squared += float(np.sum((y[ok] - p[ok]) ** 2))
+        count += int(ok.sum())
+    if count == 0:
+        raise ValueError(f"series: expected at least 2 finite observations to fit {name}")
+    return squared / count
 
 
 class HoltFit(NamedTuple):
@@ -178,16 +211,7 @@ def fit_holt(
     best: HoltFit | None = None
     for a in grid:
         for b in grid:
-            squared, count = 0.0, 0
-            for track in tracks:
-                y = np.asarray(track, dtype=np.float64).reshape(len(track), -1)
-                p = one_step_predictions(y, a, b)
-                ok = np.isfinite(y).all(axis=1) & np.isfinite(p).all(axis=1)
-                squared += float(np.sum((y[ok] - p[ok]) ** 2))
-                count += int(ok.sum())
-            if count == 0:
-                raise ValueError("series: expected at least 2 finite observations to fit Holt")
-            mse = squared / count
+            mse = one_step_mse(tracks, partial(HoltPredictor, a, b), "Holt")
             if best is None or mse < best.mse:
                 best = HoltFit(float(a), float(b), mse)
     if best is None:

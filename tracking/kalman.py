@@ -9,6 +9,7 @@ are directly comparable (benchmarks/bench_track.py).
 
 from __future__ import annotations
 
+from functools import partial
 from typing import NamedTuple
 
 import numpy as np
@@ -16,6 +17,7 @@ from filterpy.common import Q_discrete_white_noise
 from filterpy.kalman import KalmanFilter
 
 from tracking.errors import NoMeasurementYet
+from tracking.holt import one_step_mse
 
 #: Process-noise variances (px²/frame⁴) :func:`fit_kalman` tries, with r fixed.
 DEFAULT_Q_GRID = tuple(float(v) for v in np.logspace(-2, 3, 21))
@@ -106,26 +108,6 @@ class KalmanPredictor:
         self.filter.update(y)
 
 
-def kalman_one_step_predictions(
-    series: np.ndarray, process_noise: float, measurement_noise: float
-) -> np.ndarray:
-    """One-step-ahead forecasts of a (n, 2) track (NaN rows are lost frames).
-
-    Returns
-    -------
-    ndarray, shape (n, 2)
-        Row ``t`` forecast from rows ``0..t-1``; row 0 is NaN.
-    """
-    y = np.asarray(series, dtype=np.float64)
-    out = np.full_like(y, np.nan)
-    predictor = KalmanPredictor(process_noise, measurement_noise)
-    for t, row in enumerate(y):
-        if predictor.initialized:
-            out[t] = predictor.predict()
-        predictor.update(None if np.isnan(row).any() else row)
-    return out
-
-
 class KalmanFit(NamedTuple):
     """The noise variances of minimum one-step MSE and that MSE (px² per step)."""
 
@@ -160,17 +142,9 @@ def fit_kalman(
     tracks = [series] if isinstance(series, np.ndarray) else list(series)
     best: KalmanFit | None = None
     for q in q_grid:
-        squared, count = 0.0, 0
-        for track in tracks:
-            y = np.asarray(track, dtype=np.float64)
-            p = kalman_one_step_predictions(y, q, measurement_noise)
-            ok = np.isfinite(y).all(axis=1) & np.isfinite(p).all(axis=1)
-            squared += float(np.sum((y[ok] - p[ok]) ** 2))
-            count += int(ok.sum())
-        if count == 0:
-            raise ValueError("series: expected at least 2 finite observations to fit Kalman")
-        if best is None or squared / count < best.mse:
-            best = KalmanFit(float(q), measurement_noise, squared / count)
+        mse = one_step_mse(tracks, partial(KalmanPredictor, q, measurement_noise), "Kalman")
+        if best is None or mse < best.mse:
+            best = KalmanFit(float(q), measurement_noise, mse)
     if best is None:
         raise ValueError("q_grid: expected at least one candidate value")
     return best

@@ -48,7 +48,7 @@ def test_bad_alpha_raises() -> None:
 
 def test_one_step_on_a_line_is_exact_after_warm_up() -> None:
     line = np.column_stack([np.arange(50.0) * 3, np.arange(50.0) * -2])
-    pred = one_step_predictions(line, 0.8, 0.8)
+    pred = one_step_predictions(line, HoltPredictor(0.8, 0.8))
     np.testing.assert_allclose(pred[-5:], line[-5:], atol=1e-6)
 
 
@@ -60,7 +60,7 @@ def test_fit_holt_prefers_trend_on_smooth_motion() -> None:
     assert alpha > 0.5
     assert mse < 1.0
     # a grid point no better than the chosen one
-    worse = one_step_predictions(smooth, 0.1, 0.1)
+    worse = one_step_predictions(smooth, HoltPredictor(0.1, 0.1))
     assert np.nanmean(np.sum((worse - smooth) ** 2, axis=1)) > mse
 
 

@@ -6,12 +6,13 @@ import numpy as np
 import pytest
 
 from tracking.errors import NoMeasurementYet
-from tracking.kalman import KalmanPredictor, fit_kalman, kalman_one_step_predictions
+from tracking.holt import one_step_predictions
+from tracking.kalman import KalmanPredictor, fit_kalman
 
 
 def test_tracks_constant_velocity() -> None:
     line = np.column_stack([10 + np.arange(60.0) * 4, 300 - np.arange(60.0) * 2])
-    pred = kalman_one_step_predictions(line, 0.01, 1.0)
+    pred = one_step_predictions(line, KalmanPredictor(0.01, 1.0))
     np.testing.assert_allclose(pred[-5:], line[-5:], atol=0.05)
 
 
@@ -47,5 +48,5 @@ def test_fit_kalman_beats_extremes() -> None:
     noisy = track + rng.normal(scale=1.0, size=track.shape)
     q, r, mse = fit_kalman(noisy)
     for q_other in (1e-3, 1e4):
-        p = kalman_one_step_predictions(noisy, q_other, r)
+        p = one_step_predictions(noisy, KalmanPredictor(q_other, r))
         assert np.nanmean(np.sum((p - noisy) ** 2, axis=1)) >= mse
