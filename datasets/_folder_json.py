@@ -12,13 +12,10 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from datasets.errors import SessionFormatError
+from datasets.fields import is_number
 from datasets.liberty import FIELD_WIDTHS
 
 T = TypeVar("T")
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
 
 
 def text(value: float) -> str:
@@ -36,7 +33,7 @@ def labels(path: Path, doc: Mapping[str, Any], reserved: Sequence[str]) -> dict[
             continue
         if isinstance(value, str):
             out[key] = value
-        elif _is_number(value):
+        elif is_number(value):
             out[key] = text(value)
         elif key in ("subject", "task", "grasp", "object", "trial"):
             raise SessionFormatError(path, key, "a string or a number")
@@ -72,7 +69,7 @@ def number(
     *, positive: bool = False,
 ) -> float:
     value = block.get(key, default)
-    if not _is_number(value) or not math.isfinite(value) or (positive and value <= 0):
+    if not is_number(value) or not math.isfinite(value) or (positive and value <= 0):
         raise SessionFormatError(path, f"{device}.{key}",
                                  "a positive number" if positive else "a number")
     return float(value)

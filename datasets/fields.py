@@ -24,7 +24,7 @@ import numpy as np
 
 from datasets.errors import DatasetError, PrehensionError
 
-__all__ = ["Fields"]
+__all__ = ["Fields", "is_number"]
 
 
 def _shown(value: Any) -> str:
@@ -32,7 +32,8 @@ def _shown(value: Any) -> str:
     return text if len(text) <= 40 else text[:37] + "..."
 
 
-def _is_number(value: Any) -> bool:
+def is_number(value: Any) -> bool:
+    """Whether a JSON value is a number (``true`` and ``false`` are not)."""
     return isinstance(value, int | float) and not isinstance(value, bool)
 
 
@@ -126,7 +127,7 @@ class Fields:
         (``(low, high]`` with ``low_open``)."""
         value = self.raw(key)
         expected = "a number" + _bounds(low, high, low_open)
-        if not _is_number(value) or not math.isfinite(value):
+        if not is_number(value) or not math.isfinite(value):
             self.fail(key, expected, value)
         if (low is not None and (value <= low if low_open else value < low)) or (
                 high is not None and value > high):

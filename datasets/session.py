@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from datasets.errors import SessionFormatError
+from datasets.fields import is_number
 
 #: The labels a model can learn to predict.
 TARGETS = ("task", "grasp")
@@ -347,13 +348,13 @@ def truth_from_json(
     read_phases = []
     for i, p in enumerate(_json_list(path, phase_field, phases)):
         if (not isinstance(p, dict) or not isinstance(p.get("name"), str)
-                or not _is_number(p.get("start")) or not _is_number(p.get("end"))):
+                or not is_number(p.get("start")) or not is_number(p.get("end"))):
             raise SessionFormatError(path, f"{phase_field}[{i}]", "{name, start, end}")
         read_phases.append(Phase(p["name"], float(p["start"]), float(p["end"])))
     read_events = []
     for i, e in enumerate(_json_list(path, event_field, events)):
         if (not isinstance(e, dict) or not isinstance(e.get("name"), str)
-                or not (e.get("t") is None or _is_number(e.get("t")))):
+                or not (e.get("t") is None or is_number(e.get("t")))):
             raise SessionFormatError(path, f"{event_field}[{i}]", "{name, t, position}")
         position = e.get("position")
         read_events.append(Event(
@@ -365,10 +366,6 @@ def truth_from_json(
     return tuple(read_phases), tuple(read_events), where
 
 
-def _is_number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
-
-
 def _json_list(path: str | os.PathLike[str], name: str, value: Any) -> list[Any]:
     if value is None:
         return []
@@ -378,6 +375,6 @@ def _json_list(path: str | os.PathLike[str], name: str, value: Any) -> list[Any]
 
 
 def _xyz(path: str | os.PathLike[str], name: str, value: Any) -> tuple[float, float, float]:
-    if not isinstance(value, list) or len(value) != 3 or not all(_is_number(v) for v in value):
+    if not isinstance(value, list) or len(value) != 3 or not all(is_number(v) for v in value):
         raise SessionFormatError(path, name, "[x, y, z] in metres")
     return (float(value[0]), float(value[1]), float(value[2]))
