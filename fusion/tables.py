@@ -63,7 +63,7 @@ class LearningTable:
         Sorted class labels.
     tables_ : ndarray, shape (n_classes, n_steps, n_features)
         ``P(f | class, step)``; each ``tables_[c, i]`` sums to 1.
-    n_steps_, n_features_ : int
+    n_steps_ : int
 
     Notes
     -----
@@ -128,10 +128,6 @@ class LearningTable:
     @property
     def n_steps_(self) -> int:
         return int(self._fitted_tables().shape[1])
-
-    @property
-    def n_features_(self) -> int:
-        return int(self._fitted_tables().shape[2])
 
     def _fitted_tables(self) -> np.ndarray:
         tables = getattr(self, "tables_", None)
