@@ -15,7 +15,6 @@ import html
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
-from typing import Any
 
 from matplotlib.figure import Figure
 
@@ -43,11 +42,9 @@ class Report:
     evaluation: cross_validation.Evaluation | None = None
 
 
-def _curve(points: Sequence[Any]) -> list[tuple[float, float]]:
-    """``(where, accuracy)`` of the early-recognition entries of an evaluation (records
-    with ``at`` and ``accuracy``, or ``(fraction, accuracy)`` pairs)."""
-    return [(float(p.at), float(p.accuracy)) if hasattr(p, "at") else (float(p[0]), float(p[1]))
-            for p in points]
+def _curve(points: Sequence[cross_validation.EarlyPoint]) -> list[tuple[float, float]]:
+    """``(where, accuracy)`` of the early-recognition points of an evaluation."""
+    return [(float(p.at), float(p.accuracy)) for p in points]
 
 
 def _examples(sessions: Sequence[Session], target: str) -> list[Session]:
