@@ -125,50 +125,20 @@ class KernelSequenceModel:
         if not hasattr(self, "references_"):
             raise NotFittedError(type(self).__name__)
 
-    def log_density(self, descriptors: np.ndarray) -> np.ndarray:
-        """``log p(x_1..k | c)`` up to a constant shared by the classes.
-
-        Parameters
-        ----------
-        descriptors : ndarray, shape (k, d)
-            The first k steps of a trial (k beyond the learned steps uses only
-            the learned ones).
-
-        Returns
-        -------
-        ndarray, shape (n_classes,)
-        """
-        self._check()
-        x = np.asarray(descriptors, dtype=np.float64)
-        k = min(len(x), self.references_.shape[1])
-        if k == 0:
-            return np.zeros(len(self.classes_))
-        if x.shape[1] != self.references_.shape[2]:
-            raise FusionError(
-                f"descriptors: expected {self.references_.shape[2]} values per step, got "
-                f"{x.shape[1]}"
-            )
-        z = (x[:k] - self.mean_[:k]) / self.scale_[:k]
-        d2 = ((self.references_[:, :k, :] - z[None]) ** 2).sum(axis=(1, 2))
-        dims = k * x.shape[1]
-        log_k = -d2 / (2.0 * self.bandwidth_ ** 2 * dims)
-        out = np.empty(len(self.classes_))
-        for c in range(len(self.classes_)):
-            mine = log_k[self.labels_ == c]
-            out[c] = logsumexp(mine) - np.log(len(mine))
-        return out
-
     def log_densities(self, descriptors: np.ndarray) -> np.ndarray:
-        """``log p(x_1..j | c)`` for every prefix ``j = 1..k`` at once (see :meth:`log_density`).
+        """``log p(x_1..j | c)`` for every prefix ``j = 1..k`` of a trial, up to a
+        constant shared by the classes; row ``j - 1`` minus row ``j - 2`` is the
+        evidence of step ``j`` (the chain-rule increment).
 
         Parameters
         ----------
         descriptors : ndarray, shape (k, d)
+            The first k steps of a trial.
 
         Returns
         -------
         ndarray, shape (k, n_classes); prefixes beyond the learned steps repeat
-        the last learned one.
+        the last learned one (they use only the learned steps).
         """
         self._check()
         x = np.asarray(descriptors, dtype=np.float64)
@@ -193,20 +163,6 @@ class KernelSequenceModel:
             out[:k, c] = logsumexp(mine, axis=0) - np.log(len(mine))
         out[k:] = out[k - 1]
         return out
-
-    def log_likelihood(self, step: int, descriptors: np.ndarray) -> np.ndarray:
-        """Evidence of step ``step`` (0-based): the chain-rule increment.
-
-        Parameters
-        ----------
-        step : int
-        descriptors : ndarray, shape (>= step+1, d)
-            The trial's descriptors up to (at least) this step.
-        """
-        now = self.log_density(descriptors[: step + 1])
-        if step == 0:
-            return now
-        return now - self.log_density(descriptors[:step])
 
     def to_dict(self) -> dict[str, Any]:
         self._check()

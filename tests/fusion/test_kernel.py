@@ -29,7 +29,7 @@ def fitted() -> KernelSequenceModel:
 
 def test_held_out_points_are_classified(fitted: KernelSequenceModel) -> None:
     x, y = _two_classes(np.random.default_rng(4), 50)
-    predicted = [fitted.classes_[int(np.argmax(fitted.log_density(trial)))] for trial in x]
+    predicted = [fitted.classes_[int(np.argmax(fitted.log_densities(trial)[-1]))] for trial in x]
     accuracy = np.mean([p == t for p, t in zip(predicted, y, strict=True)])
     # the Bayes rule's error for a 1.5-sigma shift in 15 dimensions is ~1e-5
     assert accuracy >= 0.97
@@ -41,37 +41,34 @@ def test_evidence_grows_with_the_steps_seen(fitted: KernelSequenceModel) -> None
     x, y = _two_classes(np.random.default_rng(5), 30)
     accuracy = []
     for k in (1, N_STEPS):
-        hits = [fitted.classes_[int(np.argmax(fitted.log_density(trial[:k])))] == label
+        hits = [fitted.classes_[int(np.argmax(fitted.log_densities(trial)[k - 1]))] == label
                 for trial, label in zip(x, y, strict=True)]
         accuracy.append(np.mean(hits))
     assert accuracy[1] >= accuracy[0]
     assert accuracy[1] == 1.0
 
 
-def test_chain_rule_increments_sum_to_the_log_density(fitted: KernelSequenceModel) -> None:
-    trial = np.random.default_rng(6).normal(0.7, 1.0, (N_STEPS, DIMS))
-    increments = np.sum([fitted.log_likelihood(k, trial) for k in range(N_STEPS)], axis=0)
-    np.testing.assert_allclose(increments, fitted.log_density(trial), rtol=1e-12, atol=1e-12)
-    # and each prefix's density is the sum of its increments
+def test_each_prefix_density_is_the_mean_kernel_over_each_class(
+    fitted: KernelSequenceModel,
+) -> None:
+    trial = np.random.default_rng(7).normal(0.2, 1.0, (N_STEPS, DIMS))
+    densities = fitted.log_densities(trial)
+    assert densities.shape == (N_STEPS, 2)
     for k in range(1, N_STEPS + 1):
-        part = np.sum([fitted.log_likelihood(i, trial) for i in range(k)], axis=0)
-        np.testing.assert_allclose(part, fitted.log_density(trial[:k]), atol=1e-12)
-
-
-def test_log_density_is_the_mean_kernel_over_each_class(fitted: KernelSequenceModel) -> None:
-    trial = np.random.default_rng(7).normal(0.2, 1.0, (2, DIMS))
-    z = (trial - fitted.mean_[:2]) / fitted.scale_[:2]
-    d2 = ((fitted.references_[:, :2] - z) ** 2).sum(axis=(1, 2))
-    log_k = -d2 / (2.0 * fitted.bandwidth_ ** 2 * 2 * DIMS)
-    expected = [logsumexp(log_k[fitted.labels_ == c]) - np.log(np.sum(fitted.labels_ == c))
-                for c in range(2)]
-    np.testing.assert_allclose(fitted.log_density(trial), expected, atol=1e-12)
-    np.testing.assert_array_equal(fitted.log_density(trial[:0]), np.zeros(2))
+        z = (trial[:k] - fitted.mean_[:k]) / fitted.scale_[:k]
+        d2 = ((fitted.references_[:, :k] - z) ** 2).sum(axis=(1, 2))
+        log_k = -d2 / (2.0 * fitted.bandwidth_ ** 2 * k * DIMS)
+        expected = [logsumexp(log_k[fitted.labels_ == c]) - np.log(np.sum(fitted.labels_ == c))
+                    for c in range(2)]
+        np.testing.assert_allclose(densities[k - 1], expected, atol=1e-12)
+    assert fitted.log_densities(trial[:0]).shape == (0, 2)
 
 
 def test_steps_beyond_the_learned_ones_use_the_learned_ones(fitted: KernelSequenceModel) -> None:
     trial = np.random.default_rng(8).normal(0.0, 1.0, (N_STEPS + 3, DIMS))
-    np.testing.assert_array_equal(fitted.log_density(trial), fitted.log_density(trial[:N_STEPS]))
+    densities = fitted.log_densities(trial)
+    np.testing.assert_array_equal(densities[:N_STEPS], fitted.log_densities(trial[:N_STEPS]))
+    np.testing.assert_array_equal(densities[N_STEPS:], np.tile(densities[N_STEPS - 1], (3, 1)))
 
 
 def test_round_trip_gives_identical_outputs(fitted: KernelSequenceModel) -> None:
@@ -80,9 +77,7 @@ def test_round_trip_gives_identical_outputs(fitted: KernelSequenceModel) -> None
     assert copy.bandwidth_ == fitted.bandwidth_
     trials = np.random.default_rng(9).normal(0.5, 1.2, (10, N_STEPS, DIMS))
     for trial in trials:
-        np.testing.assert_array_equal(copy.log_density(trial), fitted.log_density(trial))
-        np.testing.assert_array_equal(copy.log_likelihood(3, trial),
-                                      fitted.log_likelihood(3, trial))
+        np.testing.assert_array_equal(copy.log_densities(trial), fitted.log_densities(trial))
 
 
 def test_fixed_bandwidth_is_kept() -> None:
@@ -93,7 +88,7 @@ def test_fixed_bandwidth_is_kept() -> None:
 def test_predicting_before_fit_raises() -> None:
     model = KernelSequenceModel()
     with pytest.raises(NotFittedError, match="KernelSequenceModel is not fitted"):
-        model.log_density(np.zeros((2, DIMS)))
+        model.log_densities(np.zeros((2, DIMS)))
     with pytest.raises(NotFittedError):
         model.to_dict()
 
@@ -104,7 +99,7 @@ def test_bad_shapes_raise(fitted: KernelSequenceModel) -> None:
     with pytest.raises(FusionError, match="one label per trial"):
         KernelSequenceModel().fit(np.zeros((3, 2, DIMS)), ["a", "b"])
     with pytest.raises(FusionError, match=f"expected {DIMS} values per step, got 2"):
-        fitted.log_density(np.zeros((2, 2)))
+        fitted.log_densities(np.zeros((2, 2)))
 
 
 def test_malformed_model_dict_names_the_source(fitted: KernelSequenceModel) -> None:
