@@ -95,7 +95,7 @@ from tasks.preprocess import RESCALE_MODES, mean_filter, rescale_transform
 __all__ = [
     "CANONICAL_PHASES", "DESCRIPTOR_NAMES", "DURATION_EDGES_S", "MIN_SAMPLES", "N_DESCRIPTORS",
     "PREFIX_EVERY_S", "SEQUENCE_COLUMNS", "STEP_LAYOUTS", "StepConfig", "StepFeatures",
-    "extract_prefixes", "extract_steps", "family_sizes", "hand_trajectory", "resolve_layout",
+    "extract_prefixes", "extract_steps", "hand_trajectory", "resolve_layout",
 ]
 
 #: The hand's position and its start among the descriptors (:attr:`StepFeatures.displacement`).
@@ -273,22 +273,6 @@ class StepFeatures:
             self.is_complete[:n],
             self.open_ended and n == self.n_steps,
         )
-
-
-def family_sizes(n_grasp_types: int = 0) -> dict[str, int]:
-    """Number of feature values of every family."""
-    sizes = {
-        "curvature": len(CURVATURE_3D),
-        "curvature_2d": len(CURVATURE_2D),
-        "orientation": len(ORIENTATIONS),
-        "object_curvature": len(CURVATURE_3D),
-        "events": 2,
-        "approach": len(_parts.APPROACHES),
-        "duration": len(DURATION_EDGES_S) + 1,
-    }
-    if n_grasp_types:
-        sizes["grasp_type"] = n_grasp_types
-    return sizes
 
 
 def hand_trajectory(session: Session) -> tuple[np.ndarray, np.ndarray]:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from datasets.session import CameraStream, Session
-from tasks.steps import extract_steps, family_sizes
+from tasks.steps import extract_steps
 from tests.tasks.test_grasp_event import _approach
 
 
@@ -28,7 +28,7 @@ def test_the_approach_is_over_the_object_for_a_top_grasp_beside_it_for_a_side_on
         direction: str, kind: int, object_side: float, mirrored: bool) -> None:
     steps = extract_steps(camera_session(direction, object_side, mirrored))
     approach = steps.counts["approach"]
-    assert approach.shape == (len(steps.names), family_sizes()["approach"])
+    assert approach.shape == (len(steps.names), 3)  # none, over, beside
     assert (approach.sum(axis=1) == 1).all()
     grasped = np.flatnonzero(approach[:, 0] == 0)
     # "none" until the step holding the grasp, then where the hand arrived, to the end

@@ -7,22 +7,29 @@ import pytest
 
 from datasets.session import Session, TrackerStream
 from datasets.synthetic import simulate_dataset
+from tasks.curvature import CURVATURE_2D, CURVATURE_3D
 from tasks.errors import TaskError, TrajectoryTooShort
 from tasks.grasp_types import GraspTypeModel
+from tasks.orientation import ORIENTATIONS
 from tasks.steps import (
     CANONICAL_PHASES,
+    DURATION_EDGES_S,
     N_DESCRIPTORS,
     PREFIX_EVERY_S,
     StepConfig,
     StepFeatures,
     extract_prefixes,
     extract_steps,
-    family_sizes,
     hand_trajectory,
 )
 
 #: Tolerance on event times against the simulator's ground truth, seconds.
 EVENT_TOLERANCE_S = 0.1
+#: Values of every feature family: one count column each.
+FAMILY_SIZES = {"curvature": len(CURVATURE_3D), "curvature_2d": len(CURVATURE_2D),
+                "orientation": len(ORIENTATIONS), "object_curvature": len(CURVATURE_3D),
+                "events": 2, "approach": 3,  # none, over, beside
+                "duration": len(DURATION_EDGES_S) + 1}
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +43,6 @@ def _lift_session(sessions: list[Session]) -> Session:
 
 
 def test_phases_layout_follows_the_canonical_order(sessions: list[Session]) -> None:
-    sizes = family_sizes()
     for session in sessions:
         steps = extract_steps(session, StepConfig(steps="phases"))
         k = steps.n_steps
@@ -49,7 +55,7 @@ def test_phases_layout_follows_the_canonical_order(sessions: list[Session]) -> N
         assert {"curvature", "orientation", "object_curvature", "events", "duration"} <= set(
             steps.counts)
         for family, counts in steps.counts.items():
-            assert counts.shape == (k, sizes[family]), family
+            assert counts.shape == (k, FAMILY_SIZES[family]), family
             assert counts.dtype.kind == "i" and np.all(counts >= 0), family
         assert steps.descriptors.shape == (k, N_DESCRIPTORS)
         assert np.all(np.isfinite(steps.descriptors))
