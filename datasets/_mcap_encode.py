@@ -12,15 +12,14 @@ import base64
 import json
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from datasets.derived import CameraFrames, CameraModel, Decision, PosteriorRecord
+from datasets.derived import CameraModel, Derived, PosteriorRecord
 from datasets.foxglove_schemas import LINE_LOOP, LOG_INFO
 from datasets.schemas import posterior_fields
-from datasets.session import Event, Phase, Session
+from datasets.session import Session
 
 _SEPARATORS = (",", ":")
 
@@ -35,18 +34,6 @@ CAMERA_FRAME = "camera"
 
 #: Topic -> (channel metadata, log times in ns, message bytes), in registration order.
 Topics = dict[str, tuple[dict[str, str], list[int], list[bytes]]]
-
-
-@dataclass(frozen=True)
-class Derived:
-    """What is written beside the session's own streams (all optional)."""
-
-    phases: Sequence[Phase] = ()
-    events: Sequence[Event] = ()
-    posteriors: Sequence[PosteriorRecord] = ()
-    decision: Decision | None = None
-    images: CameraFrames | None = None
-    camera_model: CameraModel | None = None
 
 
 def _time(ns: int) -> dict[str, int]:

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from datasets.session import Event, Phase
+
 
 @dataclass(frozen=True)
 class PosteriorRecord:
@@ -100,3 +102,18 @@ class CameraModel:
     projection: np.ndarray
     rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
     distortion: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+@dataclass(frozen=True)
+class Derived:
+    """What is written beside a session's own streams (all optional): action
+    phases (``/phases``), contact events (``/events``), the classifier's steps
+    (``/posterior``) and decision (a ``decision`` event on ``/events``), the
+    video frames (``/camera/image``) and the camera (``/camera/calibration``)."""
+
+    phases: Sequence[Phase] = ()
+    events: Sequence[Event] = ()
+    posteriors: Sequence[PosteriorRecord] = ()
+    decision: Decision | None = None
+    images: CameraFrames | None = None
+    camera_model: CameraModel | None = None

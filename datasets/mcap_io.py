@@ -55,7 +55,6 @@ from __future__ import annotations
 import io
 import json
 import struct
-from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -67,15 +66,14 @@ from mcap.writer import CompressionType, Writer
 
 from datasets import _mcap_decode as codec
 from datasets._mcap_decode import read_records
-from datasets._mcap_encode import Derived, encode_session
-from datasets.derived import CameraFrames, CameraModel, Decision, PosteriorRecord
+from datasets._mcap_encode import encode_session
+from datasets.derived import Derived, PosteriorRecord
 from datasets.errors import DatasetError, SessionFormatError
 from datasets.output import atomic_write
 from datasets.recording_time import start_time_ns
 from datasets.schemas import PROFILE, TOPIC_SCHEMAS, posterior_schema
 from datasets.session import (
     CameraStream,
-    Event,
     GloveStream,
     Phase,
     Session,
@@ -89,18 +87,8 @@ from datasets.session import (
 FORMAT_VERSION = "1"
 
 
-def write_session_mcap(
-    session: Session,
-    path: str | Path,
-    *,
-    phases: Sequence[Phase] = (),
-    events: Sequence[Event] = (),
-    posteriors: Sequence[PosteriorRecord] = (),
-    decision: Decision | None = None,
-    images: CameraFrames | None = None,
-    camera_model: CameraModel | None = None,
-) -> None:
-    """Write ``session`` (and optional derived records) to one MCAP file.
+def write_session_mcap(session: Session, path: str | Path, derived: Derived | None = None) -> None:
+    """Write ``session`` (and what was derived from it) to one MCAP file.
 
     Parameters
     ----------
@@ -109,18 +97,9 @@ def write_session_mcap(
         the log times; without one they count from the Unix epoch.
     path : path-like
         The ``.mcap`` file to create or replace (atomically).
-    phases : sequence of Phase
-        Derived action phases, written to ``/phases``.
-    events : sequence of Event
-        Derived contact events (grasp, release, ...), written to ``/events``.
-    posteriors : sequence of PosteriorRecord
-        Derived classifier steps, written to ``/posterior``.
-    decision : Decision, optional
-        The classifier's decision, a ``decision`` event on ``/events``.
-    images : CameraFrames, optional
-        Encoded video frames of a camera session, ``/camera/image``.
-    camera_model : CameraModel, optional
-        The camera, ``/camera/calibration``.
+    derived : Derived, optional
+        Phases, events, classifier steps and decision, video frames and
+        camera model, each written to its topic (:class:`datasets.derived.Derived`).
 
     Raises
     ------
@@ -129,7 +108,7 @@ def write_session_mcap(
         label, a ``start_time`` that is not ISO 8601); no file is left behind.
     """
     target = Path(path)
-    derived = Derived(phases, events, posteriors, decision, images, camera_model)
+    derived = derived or Derived()
     try:
         start = start_time_ns(session)
     except ValueError:
@@ -146,7 +125,7 @@ def write_session_mcap(
     order = sorted(
         (t, rank, i) for rank, (_, ns, _) in enumerate(topics.values()) for i, t in enumerate(ns)
     )
-    classes = list(posteriors[0].probabilities) if posteriors else []
+    classes = list(derived.posteriors[0].probabilities) if derived.posteriors else []
     with atomic_write(target, "wb") as handle:
         writer = Writer(handle, compression=CompressionType.ZSTD)
         writer.start(profile=PROFILE, library="prehension")

@@ -13,7 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from datasets.derived import CameraFrames, CameraModel, Decision, PosteriorRecord
+from datasets.derived import CameraFrames, CameraModel, Decision, Derived, PosteriorRecord
 from datasets.mcap_io import write_session_mcap
 from datasets.session import Phase, Session
 from fusion.recognition import Recognition
@@ -75,4 +75,4 @@ def write_results(
         extra.setdefault("phases", step_phases(recognition))
         extra["posteriors"] = posterior_records(recognition)
         extra["decision"] = decision(recognition)
-    write_session_mcap(session, path, **extra)
+    write_session_mcap(session, path, Derived(**extra))

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from datasets import foxglove_schemas as fox
-from datasets.derived import CameraFrames, CameraModel, Decision, PosteriorRecord
+from datasets.derived import CameraFrames, CameraModel, Decision, Derived, PosteriorRecord
 from datasets.loader import load_source
 from datasets.mcap_io import read_derived, read_session_mcap, write_session_mcap
 from datasets.recording_time import parse_start_time, with_start_time
@@ -110,7 +110,7 @@ def test_a_session_with_every_stream_and_gaps_is_valid_foxglove(tmp_path: Path) 
     model = CameraModel(640, 480, np.array([[500.0, 0, 320], [0, 500, 240], [0, 0, 1]]),
                         np.array([[500.0, 0, 320, 0], [0, 500, 240, 0], [0, 0, 1, 0]]))
     path = tmp_path / "s.mcap"
-    write_session_mcap(session, path, images=images, camera_model=model, **_derived())
+    write_session_mcap(session, path, Derived(images=images, camera_model=model, **_derived()))
     counts = check_mcap(path)
     assert counts["/tracker"] == 97 and counts["/tf"] >= 97 // 5 and counts["/scene"] == 1
     assert counts["/camera/image"] == 3 and counts["/camera/annotations"] == 12
@@ -136,7 +136,7 @@ def test_a_session_with_every_stream_and_gaps_is_valid_foxglove(tmp_path: Path) 
 
 def test_posterior_has_one_plottable_field_per_class(tmp_path: Path) -> None:
     path = tmp_path / "s.mcap"
-    write_session_mcap(make_session(camera=False), path, **_derived())
+    write_session_mcap(make_session(camera=False), path, Derived(**_derived()))
     from mcap.reader import make_reader
 
     with open(path, "rb") as handle:

@@ -10,6 +10,7 @@ import pytest
 from mcap.reader import make_reader
 from mcap.writer import Writer
 
+from datasets.derived import Derived
 from datasets.errors import DatasetError
 from datasets.mcap_io import PosteriorRecord, read_derived, read_session_mcap, write_session_mcap
 from datasets.rotations import canonical_quaternion
@@ -125,7 +126,7 @@ def test_second_round_trip_is_exact_including_times(tmp_path: Path) -> None:
 
 
 def _written(session: Session, path: Path, **kwargs: object) -> Path:
-    write_session_mcap(session, path, **kwargs)  # type: ignore[arg-type]
+    write_session_mcap(session, path, Derived(**kwargs))  # type: ignore[arg-type]
     return path
 
 
