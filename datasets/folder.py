@@ -45,6 +45,7 @@ import numpy as np
 from datasets import _folder_json as fj
 from datasets.cyberglove import read_cyberglove, write_cyberglove
 from datasets.errors import DatasetError, LogParseError, SessionFormatError
+from datasets.fields import truth_from_json, truth_to_json
 from datasets.liberty import (
     DEFAULT_FIELDS,
     DEFAULT_RATE_HZ,
@@ -66,8 +67,6 @@ from datasets.session import (
     Session,
     TactileStream,
     TrackerStream,
-    truth_from_json,
-    truth_to_json,
 )
 from datasets.tekscan import read_tekscan, write_tekscan
 

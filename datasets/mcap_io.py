@@ -69,6 +69,7 @@ from datasets._mcap_decode import read_records
 from datasets._mcap_encode import encode_session
 from datasets.derived import Derived, PosteriorRecord
 from datasets.errors import DatasetError, SessionFormatError
+from datasets.fields import truth_from_json, truth_to_json
 from datasets.output import atomic_write
 from datasets.recording_time import start_time_ns
 from datasets.schemas import PROFILE, TOPIC_SCHEMAS, posterior_schema
@@ -79,8 +80,6 @@ from datasets.session import (
     Session,
     TactileStream,
     TrackerStream,
-    truth_from_json,
-    truth_to_json,
 )
 
 #: Version of the metadata key scheme above.

@@ -13,16 +13,11 @@ with :meth:`Session.to_dict` (arrays stay arrays).
 
 from __future__ import annotations
 
-import math
-import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-
-from datasets.errors import SessionFormatError
-from datasets.fields import is_number
 
 #: The labels a model can learn to predict.
 TARGETS = ("task", "grasp")
@@ -310,71 +305,3 @@ class Session:
             parts.append(f"{key}={stream.samples}@{stream.rate_hz:.0f}Hz")
         labels = ", ".join(f"{k}={v}" for k, v in self.labels.items())
         return f"Session({self.name!r}, {' '.join(parts) or 'no streams'}, labels: {labels or '-'})"
-
-
-def truth_to_json(session: Session) -> dict[str, Any]:
-    """The session's ground truth as JSON values, the one form of ``session.json``'s
-    ``truth`` and of an MCAP session's metadata: ``phases`` (``{name, start,
-    end}``), ``events`` (``{name, t, position}``; ``t`` null when unknown) and
-    ``object_position`` (``[x, y, z]``), each only when known."""
-    out: dict[str, Any] = {}
-    if session.truth_phases:
-        out["phases"] = [{"name": p.name, "start": p.start, "end": p.end}
-                         for p in session.truth_phases]
-    if session.truth_events:
-        out["events"] = [
-            {"name": e.name, "t": None if math.isnan(e.t) else e.t,
-             "position": None if e.position is None else [float(v) for v in e.position]}
-            for e in session.truth_events
-        ]
-    if session.object_position is not None:
-        out["object_position"] = [float(v) for v in session.object_position]
-    return out
-
-
-def truth_from_json(
-    path: str | os.PathLike[str], phases: Any, events: Any, object_position: Any,
-    fields: tuple[str, str, str] = ("truth.phases", "truth.events", "truth.object_position"),
-) -> tuple[tuple[Phase, ...], tuple[Event, ...], np.ndarray | None]:
-    """Phases, events and object position from :func:`truth_to_json`'s values
-    (None: absent), every entry checked.
-
-    Raises
-    ------
-    SessionFormatError
-        Naming the entry; ``fields`` are the three values' names in the file.
-    """
-    phase_field, event_field, position_field = fields
-    read_phases = []
-    for i, p in enumerate(_json_list(path, phase_field, phases)):
-        if (not isinstance(p, dict) or not isinstance(p.get("name"), str)
-                or not is_number(p.get("start")) or not is_number(p.get("end"))):
-            raise SessionFormatError(path, f"{phase_field}[{i}]", "{name, start, end}")
-        read_phases.append(Phase(p["name"], float(p["start"]), float(p["end"])))
-    read_events = []
-    for i, e in enumerate(_json_list(path, event_field, events)):
-        if (not isinstance(e, dict) or not isinstance(e.get("name"), str)
-                or not (e.get("t") is None or is_number(e.get("t")))):
-            raise SessionFormatError(path, f"{event_field}[{i}]", "{name, t, position}")
-        position = e.get("position")
-        read_events.append(Event(
-            e["name"], math.nan if e.get("t") is None else float(e["t"]),
-            None if position is None else _xyz(path, f"{event_field}[{i}].position", position),
-        ))
-    where = None if object_position is None else np.array(
-        _xyz(path, position_field, object_position))
-    return tuple(read_phases), tuple(read_events), where
-
-
-def _json_list(path: str | os.PathLike[str], name: str, value: Any) -> list[Any]:
-    if value is None:
-        return []
-    if not isinstance(value, list):
-        raise SessionFormatError(path, name, "a list")
-    return value
-
-
-def _xyz(path: str | os.PathLike[str], name: str, value: Any) -> tuple[float, float, float]:
-    if not isinstance(value, list) or len(value) != 3 or not all(is_number(v) for v in value):
-        raise SessionFormatError(path, name, "[x, y, z] in metres")
-    return (float(value[0]), float(value[1]), float(value[2]))
