@@ -6,7 +6,7 @@ A model file is one JSON object::
 
 The payload is whatever the trainer stores (configuration, learning tables,
 fusion weights, the grasp types' glove prototypes); numpy arrays inside it are
-written as nested lists (:func:`encode_array`). Writing is atomic, so a failed
+written as nested lists. Writing is atomic, so a failed
 save never leaves half a file; reading checks the format and the version (both
 through :mod:`datasets.json_file`, the reader and writer of every versioned
 JSON file), then the digest, and raises :class:`ModelMismatchError` naming the
@@ -25,7 +25,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -47,29 +47,10 @@ DIGEST_KEY = "digest"
 _HEADER_KEYS = ("format", "version", DIGEST_KEY)
 
 
-def encode_array(array: np.ndarray) -> list[Any]:
-    """Turn a numpy array into nested lists of Python numbers for JSON.
-
-    Parameters
-    ----------
-    array : ndarray, any shape
-        Numeric array.
-
-    Returns
-    -------
-    list
-        ``array.tolist()`` (a 0-d array gives a bare number inside a list).
-    """
-    values = np.asarray(array)
-    if values.ndim == 0:
-        return [values.item()]
-    return list(values.tolist())
-
-
 def _to_json(value: Any) -> Any:
     # json.dump calls this for objects it cannot serialise itself.
     if isinstance(value, np.ndarray):
-        return encode_array(value)
+        return value.tolist() if value.ndim else [value.item()]
     if isinstance(value, np.generic):
         return value.item()
     raise TypeError(f"cannot store a {type(value).__name__} in a model file")
@@ -122,15 +103,13 @@ def save_model(path: str | os.PathLike[str], payload: Mapping[str, Any]) -> None
                       DIGEST_KEY: content_digest(payload), **payload}, default=_to_json)
 
 
-def load_model(path: str | os.PathLike[str], *, required: Sequence[str] = ()) -> dict[str, Any]:
+def load_model(path: str | os.PathLike[str]) -> dict[str, Any]:
     """Read a model file and check its format, version and digest.
 
     Parameters
     ----------
     path : path-like
         The model file.
-    required : sequence of str, optional
-        Payload keys that must be present.
 
     Returns
     -------
@@ -141,8 +120,7 @@ def load_model(path: str | os.PathLike[str], *, required: Sequence[str] = ()) ->
     ------
     ModelMismatchError
         If the file cannot be read, is not JSON (or holds NaN or infinity), is
-        of another format or version, its content does not match its digest,
-        or it lacks a required key.
+        of another format or version, or its content does not match its digest.
     """
     name = str(path)
     document = read_json(path, what="model file", file_format=MODEL_FORMAT,
@@ -160,7 +138,4 @@ def load_model(path: str | os.PathLike[str], *, required: Sequence[str] = ()) ->
         raise ModelMismatchError(
             f"{name}: field {DIGEST_KEY!r}: the content does not match its digest (the file "
             "was changed after it was written); restore it or train the model again", path)
-    missing = [key for key in required if key not in document]
-    if missing:
-        raise ModelMismatchError(f"{name}: missing field {missing[0]!r}", path)
     return document

@@ -17,7 +17,6 @@ import numpy as np
 
 from datasets.fields import Fields
 from fusion.errors import FusionError, ModelMismatchError, NotFittedError
-from fusion.model_file import encode_array
 
 Update = Literal["dominant", "counts", "mean"]
 UPDATES: tuple[str, ...] = ("dominant", "counts", "mean")
@@ -195,7 +194,7 @@ class LearningTable:
             "laplace": float(self.laplace),
             "update": self.update,
             "classes": list(self.classes_),
-            "tables": encode_array(tables),
+            "tables": tables.tolist(),
         }
 
     @classmethod

@@ -10,7 +10,6 @@ from fusion.model_file import (
     MODEL_FORMAT,
     MODEL_VERSION,
     content_digest,
-    encode_array,
     load_model,
     save_model,
 )
@@ -34,21 +33,15 @@ def test_round_trip_with_arrays(tmp_path):
             "table": table.to_dict(),
         },
     )
-    model = load_model(path, required=("target", "table"))
+    model = load_model(path)
     assert model["format"] == MODEL_FORMAT and model["version"] == MODEL_VERSION
-    assert model["n"] == 6
+    assert model["n"] == 6 and model["weights"] == [0.61, 0.39]  # arrays as lists
     np.testing.assert_allclose(model["weights"], weights)
     assert model["digest"] == content_digest({k: v for k, v in model.items()
                                               if k not in ("format", "version", "digest")})
     again = LearningTable.from_dict(model["table"], str(path))
     np.testing.assert_allclose(again.tables_, table.tables_)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["m.json"]
-
-
-def test_encode():
-    array = np.arange(6.0).reshape(2, 3)
-    assert encode_array(array) == [[0.0, 1.0, 2.0], [3.0, 4.0, 5.0]]
-    assert encode_array(np.float64(2.5)) == [2.5]
 
 
 def test_an_edited_file_no_longer_matches_its_digest(tmp_path):
@@ -97,14 +90,12 @@ def write(path, content: str):
         ('{"format": "prehension-model", "version": 2}',
          r"m.json: model file version 2 was written by an earlier prehension; train"),
         ('{"format": "prehension-model", "version": 3}', r"m.json: field 'digest'"),
-        (json.dumps({"format": "prehension-model", "version": 3, "digest": content_digest({})}),
-         r"m.json: missing field 'target'"),
     ],
 )
 def test_load_rejects(tmp_path, content, message):
     path = write(tmp_path / "m.json", content)
     with pytest.raises(ModelMismatchError, match=message) as caught:
-        load_model(path, required=("target",))
+        load_model(path)
     assert caught.value.path == str(path)
 
 
