@@ -25,7 +25,8 @@ Renders labelled 640 x 480, 30 fps trials with :mod:`datasets.synthetic_video`
   the same 16 s video, which should stay <= 3.0 (wall; the CPU-time ratio beside it);
 
 Run as ``.venv/bin/python -m benchmarks.bench_track [process|speed|accuracy|predictors]
-[--look fixed]`` (default all four, drawn looks); prints markdown tables.
+[--look fixed] [--seed N]`` (default all four, drawn looks, seed 21); prints
+markdown tables.
 """
 
 from __future__ import annotations
@@ -128,21 +129,24 @@ def template_for(path: Path, truth: VideoTruth) -> np.ndarray:
     return object_template(VideoConfig(distractors=truth.distractors))
 
 
-def render_accuracy_videos(folder: Path, look: str = "drawn") -> list[tuple[str, Path, VideoTruth]]:
-    """Every video the accuracy table scores, rendered into ``folder``."""
+def render_accuracy_videos(folder: Path, look: str = "drawn",
+                           seed: int = SEED) -> list[tuple[str, Path, VideoTruth]]:
+    """Every video the accuracy table scores, rendered into ``folder`` (``seed``
+    draws the scenes and looks: another seed is another 56 videos of the same
+    layouts)."""
     videos: list[tuple[str, Path, VideoTruth]] = []
     for subject, task, grasp in PLAIN:
         path = folder / f"plain_{subject}_{task}_{grasp}.mp4"
-        videos.append(("plain", path, simulate_video(path, task, grasp, subject, 1, SEED,
+        videos.append(("plain", path, simulate_video(path, task, grasp, subject, 1, seed,
                                                      VideoConfig(look=look))))
     for variant, subject, task, grasp in SINGLE:
         path = folder / f"{variant}_{subject}.mp4"
-        truth = simulate_video(path, task, grasp, subject, 1, SEED,
+        truth = simulate_video(path, task, grasp, subject, 1, seed,
                                VideoConfig(variant=variant, look=look))
         videos.append((variant, path, truth))
     for variant, subject, task, grasp, trial in DRAWN:
         path = folder / f"{variant}_{subject}_{task}_{grasp}_{trial}.mp4"
-        truth = simulate_video(path, task, grasp, subject, trial, SEED,
+        truth = simulate_video(path, task, grasp, subject, trial, seed,
                                VideoConfig(variant=variant, look=look))
         videos.append((variant, path, truth))
     return videos
@@ -290,7 +294,7 @@ def predictors(videos: list[tuple[str, Path, VideoTruth]]) -> None:
 
 
 def main(parts: tuple[str, ...] = ("process", "speed", "accuracy", "predictors"),
-         look: str = "drawn") -> None:
+         look: str = "drawn", seed: int = SEED) -> None:
     with tempfile.TemporaryDirectory() as name:
         folder = Path(name)
         if "process" in parts:
@@ -298,7 +302,7 @@ def main(parts: tuple[str, ...] = ("process", "speed", "accuracy", "predictors")
             print()
         if not set(parts) - {"process"}:
             return
-        videos = render_accuracy_videos(folder, look)
+        videos = render_accuracy_videos(folder, look, seed)
         if "speed" in parts:
             speed(folder, videos[0][1])
             print()
@@ -316,4 +320,9 @@ if __name__ == "__main__":
         at = args.index("--look")
         chosen = args[at + 1]
         del args[at : at + 2]
-    main(tuple(args) or ("process", "speed", "accuracy", "predictors"), chosen)
+    seed = SEED
+    if "--seed" in args:
+        at = args.index("--seed")
+        seed = int(args[at + 1])
+        del args[at : at + 2]
+    main(tuple(args) or ("process", "speed", "accuracy", "predictors"), chosen, seed)
