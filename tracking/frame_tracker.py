@@ -329,7 +329,7 @@ class FrameTracker:
             patch = cv2.transform(patch, self.chooser.gain_matrix)
             prob[y : y + h, x : x + w] = self.skin.back_project(patch)
         self.chooser.suppress(prob, step, self.hand_box if self.hand_box is not None
-                              else self.start_box)
+                              else self.start_box, (x, y, w, h))
         if watch is not None and obj_center is not None and self.skin_object:
             watch.zero_object_pixels(frame, prob, step)
         hand = self.tracker.update(prob, excluded)

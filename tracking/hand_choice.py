@@ -282,8 +282,12 @@ class HandChooser:
         cx, cy = blob.moving_center
         return clip_box((cx - w / 2, cy - h / 2, w, h), self.frame_size)
 
-    def suppress(self, prob: np.ndarray, step: int, tracked: Box | None) -> None:
+    def suppress(self, prob: np.ndarray, step: int, tracked: Box | None,
+                 region: Box | None = None) -> None:
         """Zero resting skin in a work map (``step`` frame px a pixel), in place.
+
+        ``region`` (x, y, w, h, work px): the map is zero outside it (the
+        tracker's search region), so only it is looked at.
 
         Skin that has been background for ``still_frames`` frames is a resting
         thing. In the tracked window the hand may hold still where it has
@@ -316,12 +320,20 @@ class HandChooser:
         if scale >= 1:
             # each scene pixel as scale x scale work pixels (a nearest-neighbour
             # resize by a whole factor), zeroed by multiplying with 0 / 1: 5x
-            # cheaper than np.repeat and a boolean index
+            # cheaper than np.repeat and a boolean index; only over the scene
+            # pixels under the region (a twentieth of the map for a hand)
             rows, cols = resting.shape
-            grown = cv2.resize(resting.view(np.uint8), (cols * scale, rows * scale),
-                               interpolation=cv2.INTER_NEAREST)[: size[1], : size[0]]
-            region = prob[: grown.shape[0], : grown.shape[1]]
-            region *= 1 - grown
+            x0, y0, w, h = region if region is not None else (0, 0, size[0], size[1])
+            x1, y1 = min(x0 + w, cols * scale, size[0]), min(y0 + h, rows * scale, size[1])
+            if x1 <= x0 or y1 <= y0:
+                return
+            sx, sy = x0 // scale, y0 // scale
+            part = resting[sy : -(-y1 // scale), sx : -(-x1 // scale)]
+            grown = cv2.resize(part.view(np.uint8), (part.shape[1] * scale, part.shape[0] * scale),
+                               interpolation=cv2.INTER_NEAREST)
+            ox, oy = x0 - sx * scale, y0 - sy * scale
+            target = prob[y0:y1, x0:x1]
+            target *= 1 - grown[oy : oy + y1 - y0, ox : ox + x1 - x0]
         else:
             up = cv2.resize(resting.astype(np.uint8), size, interpolation=cv2.INTER_NEAREST)
             prob[up > 0] = 0

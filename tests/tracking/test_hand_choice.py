@@ -102,6 +102,26 @@ def test_resting_skin_is_suppressed_outside_the_tracked_window() -> None:
     assert work[400 // 2, 300 // 2] == 200  # the tracked one
 
 
+@pytest.mark.parametrize("region", [(40, 150, 60, 60), (0, 0, 320, 240), (301, 229, 19, 11),
+                                    (55, 181, 7, 3)])
+def test_suppressing_in_the_search_region_only_is_the_same(region: tuple[int, ...]) -> None:
+    # the map is zero outside the tracker's search region: suppressing only
+    # there (a twentieth of the map) must zero exactly what the whole map would
+    choice = chooser()
+    hands = [(120.0, 380.0), (300.0, 400.0)]
+    tracked = (270, 330, 60, 110)
+    for _ in range(12):
+        choice.observe(scene(hands), tracked)
+    x, y, w, h = region
+    work = np.zeros((240, 320), np.uint8)
+    work[y : y + h, x : x + w] = np.random.default_rng(1).integers(1, 256, (h, w))
+    whole, part = work.copy(), work.copy()
+    choice.suppress(whole, 2, tracked)
+    choice.suppress(part, 2, tracked, (x, y, w, h))
+    assert (whole != work).any() or region == (301, 229, 19, 11)
+    assert (part == whole).all()
+
+
 def test_resting_skin_in_the_tracked_window_is_suppressed_once_the_hand_moves() -> None:
     # the acting hand starts beside a resting hand and a skin box, and the
     # tracked window (grown over them, as CAMShift's does) holds all three
