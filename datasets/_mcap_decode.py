@@ -152,11 +152,6 @@ def _records(blobs: Sequence[bytes], record: Any, expected: str) -> list[Any]:
     return records
 
 
-def loads_all(blobs: Sequence[bytes]) -> list[Any]:
-    """Every message parsed as JSON into dicts and lists; names the first that is not JSON."""
-    return _records(blobs, Any, "JSON")
-
-
 def _floats(values: Iterable[Any], shape: tuple[int, ...]) -> np.ndarray:
     """``values`` (floats, ints or None for NaN) as a float array of ``shape``."""
     flat = list(values)

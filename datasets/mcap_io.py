@@ -33,8 +33,7 @@ Topics and their channel metadata:
   and ``/camera/calibration`` (``foxglove.CameraCalibration``) when given.
 - ``/phases`` (``prehension.Phase``), ``/events`` (``foxglove.Log``) and
   ``/posterior`` (``prehension.Posterior``, ``classes`` and ``fields``: JSON
-  lists of the class names and their message fields): derived records
-  (:func:`read_derived`).
+  lists of the class names and their message fields): derived records.
 
 The metadata record named ``session`` maps strings to strings:
 
@@ -57,7 +56,6 @@ import json
 import struct
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import zstandard
@@ -67,7 +65,7 @@ from mcap.writer import CompressionType, Writer
 from datasets import _mcap_decode as codec
 from datasets._mcap_decode import read_records
 from datasets._mcap_encode import encode_session
-from datasets.derived import Derived, PosteriorRecord
+from datasets.derived import Derived
 from datasets.errors import DatasetError, SessionFormatError
 from datasets.fields import truth_from_json, truth_to_json
 from datasets.output import atomic_write
@@ -76,7 +74,6 @@ from datasets.schemas import PROFILE, TOPIC_SCHEMAS, posterior_schema
 from datasets.session import (
     CameraStream,
     GloveStream,
-    Phase,
     Session,
     TactileStream,
     TrackerStream,
@@ -171,43 +168,6 @@ def read_session_mcap(path: str | Path) -> Session:
     return _build_session(contents)
 
 
-def read_derived(path: str | Path) -> tuple[tuple[Phase, ...], tuple[PosteriorRecord, ...]]:
-    """The derived ``/phases`` and ``/posterior`` records of an MCAP session.
-
-    Raises
-    ------
-    DatasetError
-        As :func:`read_session_mcap`.
-    """
-    contents = _read_contents(Path(path))
-    phases: list[Phase] = []
-    posteriors: list[PosteriorRecord] = []
-    for i, msg in enumerate(contents.decode_json("/phases")):
-        try:
-            phases.append(Phase(str(msg["name"]), float(msg["start"]), float(msg["end"])))
-        except (KeyError, TypeError, ValueError) as exc:
-            raise _bad_message(contents.path, "/phases", i, exc) from None
-    ns = contents.times("/posterior")
-    meta = contents.channel_meta.get("/posterior", {})
-    try:
-        classes = [str(c) for c in json.loads(meta.get("classes", "[]"))]
-        fields = [str(f) for f in json.loads(meta.get("fields", "[]"))]
-    except (ValueError, TypeError):
-        raise SessionFormatError(contents.path, "/posterior.metadata.classes",
-                                 "JSON lists of class names and fields") from None
-    if len(fields) != len(classes):
-        raise SessionFormatError(contents.path, "/posterior.metadata.fields",
-                                 f"one field per class ({len(classes)})")
-    for i, msg in enumerate(contents.decode_json("/posterior")):
-        try:
-            probabilities = {c: float(msg[f]) for c, f in zip(classes, fields, strict=True)}
-            posteriors.append(PosteriorRecord(float(ns[i]), int(msg["step"]), probabilities,
-                                              str(msg.get("phase", ""))))
-        except (KeyError, TypeError, ValueError, AttributeError) as exc:
-            raise _bad_message(contents.path, "/posterior", i, exc) from None
-    return tuple(phases), tuple(posteriors)
-
-
 def _utf8(text: str) -> str:
     """``text`` as MCAP can hold it (UTF-8): the bytes of a file name that is not
     UTF-8 (which Python keeps as lone surrogates) become U+FFFD."""
@@ -254,13 +214,6 @@ class _Contents:
     def times(self, topic: str) -> np.ndarray:
         ns = self.messages.get(topic, ([], []))[0]
         return (np.asarray(ns, dtype=np.int64) + self.origin_ns) / 1e9
-
-    def decode_json(self, topic: str) -> list[Any]:
-        """Every message of ``topic`` parsed as JSON."""
-        try:
-            return codec.loads_all(self.messages.get(topic, ([], []))[1])
-        except codec.MessageShapeError as exc:
-            raise _bad_message(self.path, topic, exc.index, exc) from None
 
     def channel(self, topic: str, key: str) -> str:
         try:

@@ -13,11 +13,12 @@ import pytest
 from datasets import foxglove_schemas as fox
 from datasets.derived import CameraFrames, CameraModel, Decision, Derived, PosteriorRecord
 from datasets.loader import load_source
-from datasets.mcap_io import read_derived, read_session_mcap, write_session_mcap
+from datasets.mcap_io import read_session_mcap, write_session_mcap
 from datasets.recording_time import parse_start_time, with_start_time
 from datasets.schemas import TOPIC_SCHEMAS, posterior_schema
 from datasets.session import Event, Phase
 from datasets.synthetic import simulate_dataset
+from tests.datasets.derived_topics import read_derived
 from tests.datasets.test_mcap_io import assert_same, make_session
 from tests.foxglove_check import OFFICIAL, check_mcap, log_times, official_schema, parser_errors
 

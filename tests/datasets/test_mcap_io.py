@@ -10,9 +10,9 @@ import pytest
 from mcap.reader import make_reader
 from mcap.writer import Writer
 
-from datasets.derived import Derived
+from datasets.derived import Derived, PosteriorRecord
 from datasets.errors import DatasetError
-from datasets.mcap_io import PosteriorRecord, read_derived, read_session_mcap, write_session_mcap
+from datasets.mcap_io import read_session_mcap, write_session_mcap
 from datasets.rotations import canonical_quaternion
 from datasets.session import (
     CameraStream,
@@ -23,6 +23,7 @@ from datasets.session import (
     TactileStream,
     TrackerStream,
 )
+from tests.datasets.derived_topics import read_derived
 
 ROLES = ("thumb", "index", "middle", "ring", "pinky", "object")
 

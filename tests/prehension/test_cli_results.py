@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from datasets.mcap_io import read_derived, read_session_mcap
+from datasets.mcap_io import read_session_mcap
+from tests.datasets.derived_topics import read_derived
 from tests.foxglove_check import check_mcap, log_times
 from tests.prehension._cli import assert_one_line_error, run
 
