@@ -21,7 +21,7 @@ JPEG_QUALITY = 80
 
 
 def encode_frames(video_path: str | os.PathLike[str], times: np.ndarray,
-                  stride: int = DEFAULT_STRIDE, quality: int = JPEG_QUALITY) -> CameraFrames:
+                  stride: int = DEFAULT_STRIDE) -> CameraFrames:
     """JPEG images of every ``stride``-th frame of a video.
 
     Parameters
@@ -31,7 +31,6 @@ def encode_frames(video_path: str | os.PathLike[str], times: np.ndarray,
         The time of each tracked frame (``TrackResult.camera.t``); frames
         beyond ``n`` are not read.
     stride : int, >= 1
-    quality : int, 0-100
 
     Returns
     -------
@@ -63,7 +62,7 @@ def encode_frames(video_path: str | os.PathLike[str], times: np.ndarray,
             ok, frame = capture.read()
             if not ok:
                 break
-            ok, jpeg = cv2.imencode(".jpg", frame, [cv2.IMWRITE_JPEG_QUALITY, quality])
+            ok, jpeg = cv2.imencode(".jpg", frame, [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY])
             if not ok:
                 raise VideoError(source, "frames OpenCV can encode as JPEG")
             kept_t.append(float(times[index]))
