@@ -317,7 +317,9 @@ class FrameTracker:
                                                      self.skin_threshold,
                                                      config.skin_object_fraction)
         if index % config.hand_choice.every_frames == 0 or self.tracker.window is None:
-            self.chooser.observe(frame, self.hand_box)
+            zero = watch.zero_object_pixels if watch is not None and obj_center is not None \
+                and self.skin_object else None
+            self.chooser.observe(frame, self.hand_box, zero)
             self._choose()
         self._blobs.append(self.chooser.blobs)
         x, y, w, h = self.tracker.search_region(self.work_size)

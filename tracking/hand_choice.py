@@ -27,6 +27,7 @@ left of the face (in a mirrored, selfie view, pass the other).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import cv2
@@ -189,8 +190,15 @@ class HandChooser:
                                        self.frame_size))
 
     # ------------------------------------------------------------ per frame
-    def observe(self, frame: np.ndarray, tracked: Box | None) -> None:
-        """Take in one frame; ``tracked`` is the current hand window (frame px) or None."""
+    def observe(self, frame: np.ndarray, tracked: Box | None,
+                zero: Callable[[np.ndarray, np.ndarray, int], None] | None = None) -> None:
+        """Take in one frame; ``tracked`` is the current hand window (frame px) or None.
+
+        ``zero(frame, skin_map, step)``, when given, zeroes in place what is
+        skin-coloured but known not to be the hand (a skin-coloured object
+        where it still looks as it did) before the blobs are found, so that
+        the hand reaching it is not one blob with it.
+        """
         c = self.config
         # the middle pixel (s // 2, s // 2) of every s x s block: a tenth of
         # INTER_AREA's cost, and the noise it keeps is what the opening below
@@ -237,6 +245,8 @@ class HandChooser:
         if self.face_out is not None:
             x, y, w, h = self.face_out
             prob[y : y + h, x : x + w] = 0
+        if zero is not None:
+            zero(frame, prob, s)
         self.skin_map = prob
         self._skin = prob >= self.skin_threshold
         # skin that has been background long enough to be a resting thing

@@ -154,3 +154,23 @@ def test_hand_option_keeps_to_one_side_of_the_face(hand: str, x: float) -> None:
     assert first is not None and abs(first.center[0] - x) < 25
     with pytest.raises(ValueError, match="hand: expected one of auto, left, right"):
         HandChoiceConfig(hand="both")
+
+
+def test_a_skin_coloured_object_zeroed_in_the_scene_map_is_not_one_blob_with_the_hand() -> None:
+    # the hand reaching a skin-coloured box: one blob centred in the box,
+    # which is never taken (avoid) - unless the box is zeroed first, as the
+    # frame tracker does where the object still looks as it did
+    box = (380, 300, 70, 45)
+    frame = scene([(400.0, 350.0)], box=box[:2])
+
+    def zero(frame: np.ndarray, prob: np.ndarray, step: int) -> None:
+        x, y, w, h = box
+        prob[y // step : -(-(y + h) // step), x // step : -(-(x + w) // step)] = 0
+
+    merged = chooser()
+    merged.observe(frame, None)
+    assert len(merged.blobs) == 1 and merged.first(avoid=box) is None
+    split = chooser()
+    split.observe(frame, None, zero)
+    taken = split.first(avoid=box)
+    assert taken is not None and np.hypot(*(taken.center - (400.0, 360.0))) < 15
