@@ -85,7 +85,7 @@ def test_plain_videos_meet_acceptance(tracked) -> None:
 @pytest.mark.parametrize("variant", ["bare-forearm", "second-hand", "skin-box", "brown-mug"])
 def test_hard_variants_keep_the_hand(tracked, variant: str) -> None:
     (result, truth), = [v for k, v in tracked.items() if k.startswith(variant)]
-    # brown-mug: 0.79 since the skin model is set against the scene (0.88 with
+    # brown-mug: 0.78 since the skin model is set against the scene (0.84 with
     # the hue model alone): over the mug glazed near skin hue the top grasp's
     # centre is 20-30 px from the palm's for a dozen frames
     assert precision_at(result, truth) >= (0.75 if variant == "brown-mug" else 0.8)
