@@ -14,7 +14,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from itertools import chain
 from operator import attrgetter
-from typing import IO, Any
+from typing import IO, Annotated, Any
 
 import msgspec
 import numpy as np
@@ -22,6 +22,10 @@ from mcap.reader import make_reader
 
 #: Topic -> log times (ns) and message data, in log-time order.
 Messages = dict[str, tuple[list[int], list[bytes]]]
+
+# An integer field is read into int64 arrays: a larger one is a shape error
+# naming the field, not an OverflowError from numpy.
+_Int = Annotated[int, msgspec.Meta(ge=-(2**63), le=2**63 - 1)]
 
 
 # The parts of the messages the session needs (other fields are ignored); a
@@ -48,20 +52,20 @@ class _Pose(msgspec.Struct, gc=False):
 
 class _PosesInFrame(msgspec.Struct, gc=False):
     poses: list[_Pose]
-    missing: list[int] = msgspec.field(default_factory=list)  # stations left out
+    missing: list[_Int] = msgspec.field(default_factory=list)  # stations left out
 
 
 class _GloveSample(msgspec.Struct, gc=False):
-    raw: list[int]
+    raw: list[_Int]
     angles: list[float | None] | None = None  # left out when not measured
 
 
 class _TactileFrame(msgspec.Struct, gc=False):
-    rows: int
-    cols: int
+    rows: _Int
+    cols: _Int
     pressure_kpa: list[float | None]
     total_force_n: float | None
-    blanked: list[int] = msgspec.field(default_factory=list)  # cells that read NaN
+    blanked: list[_Int] = msgspec.field(default_factory=list)  # cells that read NaN
 
 
 class _Point(msgspec.Struct, gc=False):
@@ -85,7 +89,7 @@ class _HandTrack(msgspec.Struct, gc=False):
 
 
 class _ObjectDetection(msgspec.Struct, gc=False):
-    inliers: int
+    inliers: _Int
     center: _Point | None = None
     corners: list[_Point] | None = None
 

@@ -183,21 +183,24 @@ def _signals_held() -> Iterator[None]:
     other threads (OpenBLAS's, OpenCV's) exist; masking it in the main thread
     would not: the kernel hands a process's signal to a thread that does not
     mask it. Outside the main thread, where no handler can be set, nothing is
-    held back.
+    held back; nor is a signal whose handler was set outside Python (it could
+    not be put back). A SIGTERM held back is raised before a SIGINT, since a
+    SIGINT's KeyboardInterrupt would leave no chance to raise it.
     """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    caught: list[int] = []
-    wanted = (signal.SIGINT, signal.SIGTERM)
-    previous = {s: signal.signal(s, lambda signum, _: caught.append(signum)) for s in wanted}
+    caught: set[int] = set()
+    held = [s for s in (signal.SIGTERM, signal.SIGINT) if signal.getsignal(s) is not None]
+    previous = {s: signal.signal(s, lambda signum, _: caught.add(signum)) for s in held}
     try:
         yield
     finally:
-        for wanted_signal, handler in previous.items():
-            signal.signal(wanted_signal, handler if handler is not None else signal.SIG_DFL)
-        for number in caught:
-            signal.raise_signal(number)
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+        for number in held:
+            if number in caught:
+                signal.raise_signal(number)
 
 
 # --------------------------------------------------------------- one file

@@ -281,6 +281,13 @@ def _single_topic_file(path: Path, topic: str, meta: dict[str, str], body: bytes
             r"'/glove message 0': expected a prehension\.GloveSample .*2 integers",
         ),
         (
+            "/glove",
+            {"sensor_names": "a,b"},
+            b'{"raw": [9223372036854775808, 2]}',
+            r"'/glove message 0': expected a prehension\.GloveSample .*"
+            r"<= 9223372036854775807 - at `\$\.raw\[0\]`",
+        ),
+        (
             "/tactile",
             {"sensel_area_m2": "1e-5"},
             b'{"rows": 2, "cols": 2, "pressure_kpa": [1], "total_force_n": 1}',

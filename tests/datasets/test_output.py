@@ -288,3 +288,37 @@ def test_an_interrupt_that_reaches_another_thread_waits_for_the_renames(
     assert [Path(p).name for p in renamed[:3]] == ["a.txt", "b.txt", "c.txt"]
     assert [t.read_text() for t in targets] == ["old"] * 3
     assert _hidden(tmp_path) == []
+
+
+def test_a_sigterm_held_back_with_a_sigint_is_raised_first(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Ctrl-C and then a SIGTERM during the renames: raising the SIGINT first
+    # would end the block in a KeyboardInterrupt and never raise the SIGTERM.
+    target = tmp_path / "a.txt"
+    target.write_text("old")
+    real_replace = os.replace
+
+    def replace(src: str, dst: str) -> None:
+        signal.raise_signal(signal.SIGINT)
+        signal.raise_signal(signal.SIGTERM)
+        real_replace(src, dst)
+
+    class Terminated(Exception):
+        pass
+
+    def on_term(signum: int, frame: object) -> None:
+        raise Terminated
+
+    previous = {signal.SIGINT: signal.signal(signal.SIGINT, signal.default_int_handler),
+                signal.SIGTERM: signal.signal(signal.SIGTERM, on_term)}
+    try:
+        plan = OutputPlan(overwrite=True)
+        plan.add(target)
+        monkeypatch.setattr(os, "replace", replace)
+        with pytest.raises(Terminated), plan:
+            plan.stage(target).write_text("new")
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+    assert signal.getsignal(signal.SIGTERM) is previous[signal.SIGTERM]
