@@ -92,6 +92,12 @@ class SkinConfig:
         Both histograms are smoothed by a Gaussian of this many bins (hue
         wraps round): a face gives a few hundred pixels for 480 bins, and the
         hand is a bin away from the face under the camera's drift.
+    unseen_colour_share : float
+        The share of the scene's distribution spread evenly over every bin
+        (0.01): the scene's colours are those of the first frame or any
+        colour at all, so a colour neither the face nor the first frame
+        holds maps to 0, not to skin; a skin bin stays skin while its
+        probability exceeds twice this share's 1/480.
     """
 
     hue_bins: int = 30
@@ -108,6 +114,7 @@ class SkinConfig:
     saturation_bins: int = 16
     ratio_min_saturation: int = 16
     ratio_smoothing_bins: float = 1.0
+    unseen_colour_share: float = 0.01
 
 
 _CASCADE: cv2.CascadeClassifier | None = None
@@ -290,7 +297,14 @@ class SkinModel:
         model.histogram_, model._lut = self.histogram_, self._lut
         model.face_boxes_ = list(self.face_boxes_)
         model.skin_hs_ = self.skin_hs_
-        background = self._smoothed(self._hs_counts(frame_bgr, mask))
+        # The first frame does not hold every colour the scene will show (a
+        # sleeve, an object brought in): the scene's distribution is mixed
+        # with a uniform one, so a colour seen in neither is scene (0), not
+        # skin, and a first frame with no colour outside the face still
+        # gives a model
+        seen = self._smoothed(self._hs_counts(frame_bgr, mask))
+        unseen = self.config.unseen_colour_share
+        background = (1.0 - unseen) * seen + unseen / seen.size
         model.background_hs_ = background
         assert self.skin_hs_ is not None
         skin = self.skin_hs_

@@ -36,6 +36,24 @@ def test_a_scene_colour_at_skin_hue_is_background() -> None:
     assert skin.back_project(scene)[90:110, 90:110].max() == 0
 
 
+def test_a_colour_neither_the_face_nor_the_first_frame_holds_is_not_skin() -> None:
+    # a blue sleeve or a green box brought into a pale-wood scene: seen in
+    # neither distribution, the ratio of two zeros must not read as skin
+    skin = SkinModel().fit_image(_skin_patch(10, 120, 200))
+    against = skin.against_background(_skin_patch(15, 40, 200, size=100))
+    for h, s, v in ((110, 200, 150), (60, 200, 150), (150, 170, 180)):
+        assert against.back_project(_skin_patch(h, s, v)).max() == 0, (h, s, v)
+    assert against.back_project(_skin_patch(10, 120, 200)).min() >= RATIO_THRESHOLD
+
+
+def test_a_first_frame_with_no_colour_outside_the_face_still_gives_a_model() -> None:
+    skin = SkinModel().fit_image(_skin_patch(10, 120, 200))
+    grey = np.full((100, 100, 3), 128, np.uint8)
+    against = skin.against_background(grey)
+    assert against.back_project(_skin_patch(10, 120, 200)).min() >= RATIO_THRESHOLD
+    assert against.back_project(_skin_patch(110, 200, 150)).max() == 0
+
+
 def test_a_model_read_from_a_file_can_be_set_against_a_scene(tmp_path) -> None:
     skin = SkinModel().fit_image(_skin_patch(10, 120, 200))
     skin.save(tmp_path / "skin.json")
