@@ -11,8 +11,10 @@ at the object, :func:`tasks.grasp_event.grasp_frame` over the whole track.
 from __future__ import annotations
 
 import os
+import queue
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -123,7 +125,9 @@ def track_video(
     source = str(path)
     if not os.path.isfile(source):
         raise VideoError(source, "an existing video file")
-    capture = cv2.VideoCapture(source)
+    # one decoding thread: _read_ahead's thread is the one that overlaps
+    # decoding with tracking; FFmpeg's own frame threads would only contend
+    capture = cv2.VideoCapture(source, cv2.CAP_ANY, [cv2.CAP_PROP_N_THREADS, 1])
     if not capture.isOpened():
         raise VideoError(source, "a video OpenCV can decode")
     started = time.perf_counter()
@@ -170,19 +174,11 @@ def track_video(
                                                          frame_size)
         loop = FrameTracker(config, skin, constraints, face, frame_size, video_fps, source,
                             watch, background=first[0])
-        index = 0
-        frame = first[0]
-        while True:
-            if index < len(first):
-                frame = first[index]
-            else:
-                ok, frame = capture.read()
-                if not ok:
-                    break
-            loop.track(index, frame)
-            if progress is not None:
-                progress(index, total)
-            index += 1
+        with _read_ahead(capture) as rest:
+            for index, frame in enumerate(_chain(first, rest)):
+                loop.track(index, frame)
+                if progress is not None:
+                    progress(index, total)
     finally:
         capture.release()
     tracks = loop.tracks
@@ -201,6 +197,68 @@ def track_video(
         video_fps=video_fps,
         face_box=face,
     )
+
+
+def _chain(first: list[np.ndarray], rest: Iterator[np.ndarray]) -> Iterator[np.ndarray]:
+    yield from first
+    yield from rest
+
+
+class _read_ahead:  # noqa: N801 - used as a context manager, like open()
+    """The video's frames decoded by a second thread while the first tracks.
+
+    ``capture.read()`` releases the GIL, so on a machine with a free core
+    decoding (a third of ``track``'s time on the 16 s video) overlaps the
+    tracking; ``benchmarks/bench_track.py process`` measures what it pays
+    (benchmarks/RESULTS.md). At most ``depth`` frames wait; leaving the block
+    early (an error) stops the thread before the capture is released.
+    """
+
+    def __init__(self, capture: cv2.VideoCapture, depth: int = 4) -> None:
+        self._capture = capture
+        self._frames: queue.Queue[np.ndarray | None] = queue.Queue(depth)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._decode, name="prehension-decode",
+                                        daemon=True)
+
+    def _decode(self) -> None:
+        try:
+            while not self._stop.is_set():
+                ok, frame = self._capture.read()
+                if not ok:
+                    break
+                while not self._stop.is_set():
+                    try:
+                        self._frames.put(frame, timeout=0.1)
+                        break
+                    except queue.Full:
+                        continue
+        finally:
+            self._stop.set()
+            try:
+                self._frames.put_nowait(None)
+            except queue.Full:
+                pass
+
+    def _iterate(self) -> Iterator[np.ndarray]:
+        while True:
+            try:
+                frame = self._frames.get(timeout=0.1)
+            except queue.Empty:
+                if self._stop.is_set() and self._frames.empty():
+                    return
+                continue
+            if frame is None:
+                return
+            yield frame
+
+    def __enter__(self) -> Iterator[np.ndarray]:
+        self._thread.start()
+        return self._iterate()
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join()
 
 
 def camera_stream(tracks: list[FrameTrack], image_size: tuple[int, int]) -> CameraStream:

@@ -91,7 +91,7 @@ def test_hard_variants_keep_the_hand(tracked, variant: str) -> None:
     assert precision_at(result, truth) >= (0.75 if variant == "brown-mug" else 0.8)
 
 
-def test_webcam_scenes_meet_acceptance(tracked) -> None:
+def test_webcam_scenes_keep_the_hand_and_find_the_cup(tracked) -> None:
     # mirrored or not, the arm from the bottom or the side, exposure and white
     # balance drifting, soft, JPEG 35-70, a cup of 80-200 px (issue 8: the
     # cup was never found, the grasp always null)
@@ -235,3 +235,45 @@ def test_grasp_frame_is_the_grasp_rule_over_the_track(tracked) -> None:
     expected = grasp_frame(camera.center, camera.box, camera.object_corners,
                            TrackConfig().grasp)
     assert result.grasp_frame == expected is not None
+
+
+def _numbered_video(path: Path, n: int) -> None:
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), 30.0, (64, 48))
+    for i in range(n):
+        frame = np.zeros((48, 64, 3), np.uint8)
+        frame[:, : 2 * i + 2] = (40, 120, 200)
+        writer.write(frame)
+    writer.release()
+
+
+def test_read_ahead_gives_every_frame_in_order(tmp_path: Path) -> None:
+    from tracking.video import _read_ahead
+
+    path = tmp_path / "n.mp4"
+    _numbered_video(path, 25)
+    plain = cv2.VideoCapture(str(path))
+    expected = []
+    while (got := plain.read())[0]:
+        expected.append(got[1])
+    plain.release()
+    capture = cv2.VideoCapture(str(path))
+    with _read_ahead(capture, depth=2) as frames:
+        seen = list(frames)
+    capture.release()
+    assert len(seen) == len(expected) == 25
+    assert all(np.array_equal(a, b) for a, b in zip(seen, expected, strict=True))
+
+
+def test_read_ahead_stops_its_thread_when_the_loop_fails(tmp_path: Path) -> None:
+    import threading
+
+    from tracking.video import _read_ahead
+
+    path = tmp_path / "n.mp4"
+    _numbered_video(path, 25)
+    capture = cv2.VideoCapture(str(path))
+    with pytest.raises(RuntimeError), _read_ahead(capture, depth=2) as frames:
+        next(frames)
+        raise RuntimeError
+    capture.release()
+    assert not [t for t in threading.enumerate() if t.name == "prehension-decode"]
