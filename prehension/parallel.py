@@ -308,10 +308,13 @@ def _pool_context(preload: Sequence[str]) -> multiprocessing.context.BaseContext
     return context
 
 
-#: Thread-count variables of the BLAS and OpenMP libraries numpy may be built with.
-#: They are read when the library loads, so they must be in a worker's
+#: Thread-count variables of the BLAS and OpenMP libraries numpy may be built with,
+#: and OpenCV's (a worker that imports cv2 after it started gets one thread too,
+#: and so tracks without decoding ahead: tracking.video). They are read when the
+#: library loads, so they must be in a worker's
 #: environment before it imports numpy: the fork server is started afterwards.
-BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS",
+                         "OPENCV_FOR_THREADS_NUM")
 
 
 def _pool_map(task: Callable[..., R], items: Iterable[T], processes: int, shared: Any,
@@ -324,7 +327,7 @@ def _pool_map(task: Callable[..., R], items: Iterable[T], processes: int, shared
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
-    for name in BLAS_THREAD_VARIABLES:
+    for name in THREAD_VARIABLES:
         os.environ.setdefault(name, "1")
     context = _pool_context(preload)
     before = set(multiprocessing.active_children())

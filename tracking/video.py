@@ -174,7 +174,9 @@ def track_video(
                                                          frame_size)
         loop = FrameTracker(config, skin, constraints, face, frame_size, video_fps, source,
                             watch, background=first[0])
-        with _read_ahead(capture) as rest:
+        # a second thread only where OpenCV may use more than one: not in a
+        # --jobs worker, which has one core of its own (prehension.parallel)
+        with _read_ahead(capture, enabled=cv2.getNumThreads() > 1) as rest:
             for index, frame in enumerate(_chain(first, rest)):
                 loop.track(index, frame)
                 if progress is not None:
@@ -211,11 +213,12 @@ class _read_ahead:  # noqa: N801 - used as a context manager, like open()
     decoding (a third of ``track``'s time on the 16 s video) overlaps the
     tracking; ``benchmarks/bench_track.py process`` measures what it pays
     (benchmarks/RESULTS.md). At most ``depth`` frames wait; leaving the block
-    early (an error) stops the thread before the capture is released.
+    early (an error) stops the thread before the capture is released. Not
+    ``enabled``: the frames are read in the caller's thread.
     """
 
-    def __init__(self, capture: cv2.VideoCapture, depth: int = 4) -> None:
-        self._capture = capture
+    def __init__(self, capture: cv2.VideoCapture, depth: int = 4, enabled: bool = True) -> None:
+        self._capture, self._enabled = capture, enabled
         self._frames: queue.Queue[np.ndarray | None] = queue.Queue(depth)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._decode, name="prehension-decode",
@@ -252,13 +255,20 @@ class _read_ahead:  # noqa: N801 - used as a context manager, like open()
                 return
             yield frame
 
+    def _read(self) -> Iterator[np.ndarray]:
+        while (got := self._capture.read())[0]:
+            yield got[1]
+
     def __enter__(self) -> Iterator[np.ndarray]:
+        if not self._enabled:
+            return self._read()
         self._thread.start()
         return self._iterate()
 
     def __exit__(self, *exc: object) -> None:
         self._stop.set()
-        self._thread.join()
+        if self._thread.is_alive():
+            self._thread.join()
 
 
 def camera_stream(tracks: list[FrameTrack], image_size: tuple[int, int]) -> CameraStream:

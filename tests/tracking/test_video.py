@@ -262,6 +262,12 @@ def test_read_ahead_gives_every_frame_in_order(tmp_path: Path) -> None:
     capture.release()
     assert len(seen) == len(expected) == 25
     assert all(np.array_equal(a, b) for a, b in zip(seen, expected, strict=True))
+    # in a --jobs worker (one OpenCV thread) the frames are read in the caller's thread
+    capture = cv2.VideoCapture(str(path))
+    with _read_ahead(capture, enabled=False) as frames:
+        alone = list(frames)
+    capture.release()
+    assert all(np.array_equal(a, b) for a, b in zip(alone, expected, strict=True))
 
 
 def test_read_ahead_stops_its_thread_when_the_loop_fails(tmp_path: Path) -> None:
