@@ -315,14 +315,19 @@ def main(parts: tuple[str, ...] = ("process", "speed", "accuracy", "predictors")
 
 if __name__ == "__main__":
     args = sys.argv[1:]
-    chosen = "drawn"
-    if "--look" in args:
-        at = args.index("--look")
-        chosen = args[at + 1]
+    def option(name: str) -> str | None:
+        if name not in args:
+            return None
+        at = args.index(name)
+        if at + 1 >= len(args):
+            sys.exit(f"bench_track: {name} needs a value")
+        value = args[at + 1]
         del args[at : at + 2]
-    seed = SEED
-    if "--seed" in args:
-        at = args.index("--seed")
-        seed = int(args[at + 1])
-        del args[at : at + 2]
+        return value
+
+    chosen = option("--look") or "drawn"
+    given = option("--seed")
+    if given is not None and not given.isdigit():
+        sys.exit(f"bench_track: --seed expects a whole number, got {given!r}")
+    seed = SEED if given is None else int(given)
     main(tuple(args) or ("process", "speed", "accuracy", "predictors"), chosen, seed)
