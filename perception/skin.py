@@ -214,36 +214,30 @@ class SkinModel:
         self._ratio_lut: np.ndarray | None = None
 
     # ------------------------------------------------------------------ fitting
-    def _hsv_mask(self, hsv: np.ndarray) -> np.ndarray:
+    def _hsv_mask(self, hsv: np.ndarray, min_saturation: int | None = None) -> np.ndarray:
+        """The pixels with a hue: above the grey floor (the hue model's unless
+        given) and within the value limits."""
         c = self.config
-        return cv2.inRange(
-            hsv, (0, c.min_saturation, c.min_value), (180, 255, c.max_value)
-        )
+        floor = c.min_saturation if min_saturation is None else min_saturation
+        return cv2.inRange(hsv, (0, floor, c.min_value), (180, 255, c.max_value))
 
-    def _hue_histogram(self, bgr: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
+    def _counts(self, bgr: np.ndarray, mask: np.ndarray | None, min_saturation: int | None,
+                channels: list[int], bins: list[int], ranges: list[float]) -> np.ndarray:
         hsv = cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV)
-        valid = self._hsv_mask(hsv)
+        valid = self._hsv_mask(hsv, min_saturation)
         if mask is not None:
             valid = cv2.bitwise_and(valid, np.where(mask > 0, 255, 0).astype(np.uint8))
-        hist = cv2.calcHist([hsv], [0], valid, [self.config.hue_bins], list(HUE_RANGE))
-        return hist.ravel().astype(np.float64)
+        return np.asarray(cv2.calcHist([hsv], channels, valid, bins, ranges), dtype=np.float64)
 
-    def _ratio_mask(self, hsv: np.ndarray) -> np.ndarray:
-        c = self.config
-        return cv2.inRange(
-            hsv, (0, c.ratio_min_saturation, c.min_value), (180, 255, c.max_value)
-        )
+    def _hue_histogram(self, bgr: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
+        return self._counts(bgr, mask, None, [0], [self.config.hue_bins],
+                            list(HUE_RANGE)).ravel()
 
     def _hs_counts(self, bgr: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
         """Hue x saturation counts of the pixels above the ratio model's grey floor."""
-        hsv = cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV)
-        valid = self._ratio_mask(hsv)
-        if mask is not None:
-            valid = cv2.bitwise_and(valid, np.where(mask > 0, 255, 0).astype(np.uint8))
         c = self.config
-        hist = cv2.calcHist([hsv], [0, 1], valid, [c.hue_bins, c.saturation_bins],
-                            [*HUE_RANGE, 0.0, 256.0])
-        return np.asarray(hist, dtype=np.float64)
+        return self._counts(bgr, mask, c.ratio_min_saturation, [0, 1],
+                            [c.hue_bins, c.saturation_bins], [*HUE_RANGE, 0.0, 256.0])
 
     def _smoothed(self, counts: np.ndarray) -> np.ndarray:
         """A distribution (sums to 1) smoothed over neighbouring bins; hue wraps round."""
@@ -470,7 +464,7 @@ class SkinModel:
         if self._ratio_lut is not None:
             prob = cv2.calcBackProject([hsv], [0, 1], self._ratio_lut,
                                        [*HUE_RANGE, 0.0, 256.0], 1)
-            return cv2.bitwise_and(prob, self._ratio_mask(hsv))
+            return cv2.bitwise_and(prob, self._hsv_mask(hsv, self.config.ratio_min_saturation))
         prob = cv2.calcBackProject([hsv], [0], table, list(HUE_RANGE), 1)
         return cv2.bitwise_and(prob, self._hsv_mask(hsv))
 
