@@ -97,7 +97,8 @@ class SkinConfig:
         (0.01): the scene's colours are those of the first frame or any
         colour at all, so a colour neither the face nor the first frame
         holds maps to 0, not to skin; a skin bin stays skin while its
-        probability exceeds twice this share's 1/480.
+        probability exceeds twice this share spread over the hue x
+        saturation bins.
     """
 
     hue_bins: int = 30

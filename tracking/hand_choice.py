@@ -159,13 +159,12 @@ class HandChooser:
         self.split_x = face_center_x if face_center_x is not None else frame_size[0] / 2
         self.background: np.ndarray | None = None
         self.reference: np.ndarray | None = None
-        self.gains = np.ones(3)
-        #: ``gains`` as the diagonal matrix cv2.transform applies to a BGR image
-        self.gain_matrix = np.diag(self.gains)
+        #: the grey-world gains of the last observed frame, as the diagonal
+        #: matrix cv2.transform applies to a BGR image
+        self.gain_matrix = np.eye(3)
         self.still = np.full((self.size[1], self.size[0]), config.still_frames, np.int32)
         self.skin_map = np.zeros((self.size[1], self.size[0]), np.uint8)
         self.moving = np.zeros_like(self.skin_map, dtype=bool)
-        self._moving_map: np.ndarray = np.zeros_like(self.skin_map)  # self.moving as 0 / 1
         self.blobs: list[Blob] = []
         #: the skin blobs' labels in the scene map (0: not skin)
         self.labels = np.zeros((self.size[1], self.size[0]), np.int32)
@@ -211,8 +210,7 @@ class HandChooser:
         means = np.asarray(cv2.mean(small)[:3])
         if self.reference is None:
             self.reference = means
-        self.gains = self.reference / np.maximum(means, 1.0)
-        self.gain_matrix = np.diag(self.gains)
+        self.gain_matrix = np.diag(self.reference / np.maximum(means, 1.0))
         small = cv2.transform(small, self.gain_matrix)
         window = self._window(tracked)
         if self.background is None:
@@ -227,7 +225,6 @@ class HandChooser:
         moving = cv2.morphologyEx((diff > c.motion_levels).astype(np.uint8), cv2.MORPH_OPEN,
                                   self._kernel)
         self.moving = moving > 0
-        self._moving_map = moving
         keep = None
         if window is not None:
             x, y, w, h = window
@@ -251,16 +248,16 @@ class HandChooser:
         self._skin = prob >= self.skin_threshold
         # skin that has been background long enough to be a resting thing
         self._resting = (self.still >= c.still_frames) & self._skin
-        self.blobs = self._blobs(self._skin)
+        self.blobs = self._blobs(self._skin, moving)
 
-    def _blobs(self, mask: np.ndarray) -> list[Blob]:
+    def _blobs(self, mask: np.ndarray, moving_map: np.ndarray) -> list[Blob]:
         s = self.config.scene_step
         count, labels, stats, centroids = cv2.connectedComponentsWithStats(
             mask.astype(np.uint8), connectivity=8)
         self.labels = np.asarray(labels, dtype=np.int32)
         self._label_count = count
         # the moving pixels' x, y in row order, as np.nonzero gives them (half its cost)
-        found = cv2.findNonZero(self._moving_map)
+        found = cv2.findNonZero(moving_map)
         xs, ys = (found[:, 0, 0], found[:, 0, 1]) if found is not None else \
             (np.zeros(0, np.intp), np.zeros(0, np.intp))
         moving_labels = labels[ys, xs]

@@ -16,6 +16,7 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from itertools import chain
 from typing import Any
 
 import cv2
@@ -177,7 +178,7 @@ def track_video(
         # a second thread only where OpenCV may use more than one: not in a
         # --jobs worker, which has one core of its own (prehension.parallel)
         with _read_ahead(capture, enabled=cv2.getNumThreads() > 1) as rest:
-            for index, frame in enumerate(_chain(first, rest)):
+            for index, frame in enumerate(chain(first, rest)):
                 loop.track(index, frame)
                 if progress is not None:
                     progress(index, total)
@@ -201,11 +202,6 @@ def track_video(
     )
 
 
-def _chain(first: list[np.ndarray], rest: Iterator[np.ndarray]) -> Iterator[np.ndarray]:
-    yield from first
-    yield from rest
-
-
 class _read_ahead:  # noqa: N801 - used as a context manager, like open()
     """The video's frames decoded by a second thread while the first tracks.
 
@@ -224,35 +220,25 @@ class _read_ahead:  # noqa: N801 - used as a context manager, like open()
         self._thread = threading.Thread(target=self._decode, name="prehension-decode",
                                         daemon=True)
 
+    def _put(self, item: np.ndarray | None) -> bool:
+        """Queue ``item`` unless the reader left the block first."""
+        while not self._stop.is_set():
+            try:
+                self._frames.put(item, timeout=0.1)
+                return True
+            except queue.Full:
+                continue
+        return False
+
     def _decode(self) -> None:
         try:
-            while not self._stop.is_set():
-                ok, frame = self._capture.read()
-                if not ok:
-                    break
-                while not self._stop.is_set():
-                    try:
-                        self._frames.put(frame, timeout=0.1)
-                        break
-                    except queue.Full:
-                        continue
-        finally:
-            self._stop.set()
-            try:
-                self._frames.put_nowait(None)
-            except queue.Full:
+            while (got := self._capture.read())[0] and self._put(got[1]):
                 pass
+        finally:
+            self._put(None)  # the end, also when decoding failed
 
     def _iterate(self) -> Iterator[np.ndarray]:
-        while True:
-            try:
-                frame = self._frames.get(timeout=0.1)
-            except queue.Empty:
-                if self._stop.is_set() and self._frames.empty():
-                    return
-                continue
-            if frame is None:
-                return
+        while (frame := self._frames.get()) is not None:
             yield frame
 
     def _read(self) -> Iterator[np.ndarray]:
