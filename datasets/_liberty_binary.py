@@ -4,14 +4,14 @@ Each station record is an 8-byte header (``'L' 'Y'``, uint8 station, uint8
 init command, uint8 error, uint8 reserved, little-endian uint16 payload size)
 followed by the items of the output list as little-endian float32 (uint32
 for frame and timestamp, int32 for distortion). Here the bytes become the
-``(m, 1 + k)`` float records that :mod:`datasets.liberty` groups into frames,
-and back; validating fields, units and stations is the caller's.
+``(m, 1 + k)`` float records that :mod:`datasets.liberty` groups into frames;
+validating fields, units and stations is the caller's.
 """
 
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -39,8 +39,6 @@ ITEMS = {
 }
 #: The sync bytes that open every record.
 SYNC = b"LY"
-#: Init command byte of continuous output ('C').
-CONTINUOUS = ord("C")
 
 _Path = str | os.PathLike[str]
 
@@ -102,30 +100,3 @@ def decode_records(path: _Path, buf: bytes, fields: Sequence[str]) -> np.ndarray
     columns = [raw["station"].astype(float)[:, None]]
     columns += [raw[name].astype(float).reshape(m, -1) for name in fields]
     return np.concatenate(columns, axis=1)
-
-
-def encode_records(
-    numbers: Sequence[int], items: Mapping[str, np.ndarray], fields: Sequence[str], samples: int
-) -> bytes:
-    """The bytes of a binary log (inverse of :func:`decode_records`).
-
-    Parameters
-    ----------
-    numbers : sequence of int, length s
-        Station number of each station, 1-16.
-    items : mapping of str to ndarray, each shape (n, s, width)
-        Every item of ``fields``, in Polhemus units and frame.
-    fields : sequence of str
-        The output list, in order.
-    samples : int
-        Number of frames, n.
-    """
-    dtype = record_dtype(fields)
-    out = np.zeros((samples, len(numbers)), dtype=dtype)
-    out["sync"] = SYNC
-    out["station"] = np.asarray(numbers, dtype=np.uint8)
-    out["command"] = CONTINUOUS
-    out["size"] = dtype.itemsize - HEADER.itemsize
-    for name in fields:
-        out[name] = items[name]
-    return out.tobytes()

@@ -34,7 +34,6 @@ with ``"phases"`` (list of ``{"name", "start", "end"}``, seconds),
 from __future__ import annotations
 
 import json
-import math
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -52,7 +51,6 @@ from datasets.liberty import (
     read_liberty_ascii,
     read_liberty_binary,
     write_liberty_ascii,
-    write_liberty_binary,
 )
 from datasets.output import OutputPlan
 from datasets.recording_time import (
@@ -76,8 +74,7 @@ SESSION_FILE = "session.json"
 DEVICE_KEYS = ("polhemus", "cyberglove", "tekscan")
 RESERVED_KEYS = (*DEVICE_KEYS, "truth", START_KEY)
 #: File names :func:`write_raw_folder` gives each log.
-LOG_NAMES = {"ascii": "polhemus.txt", "binary": "polhemus.bin",
-             "cyberglove": "cyberglove.txt", "tekscan": "tekscan.csv"}
+LOG_NAMES = {"polhemus": "polhemus.txt", "cyberglove": "cyberglove.txt", "tekscan": "tekscan.csv"}
 
 _Path = str | os.PathLike[str]
 
@@ -230,18 +227,10 @@ def _read_tekscan(
                          stream.sensel_area_m2)
 
 
-def write_raw_folder(
-    session: Session,
-    folder: _Path,
-    *,
-    polhemus_format: str = "ascii",
-    units: str = "in",
-    first_frame: int = 0,
-    start_offsets: Mapping[str, float] | None = None,
-) -> None:
+def write_raw_folder(session: Session, folder: _Path) -> None:
     """Write ``session`` as a raw session folder (inverse of :func:`read_raw_folder`).
 
-    Writes ``session.json`` and ``polhemus.txt`` (or ``polhemus.bin``),
+    Writes ``session.json`` and ``polhemus.txt`` (ASCII, inches, frames from 0),
     ``cyberglove.txt`` and ``tekscan.csv`` for the streams present (see
     :func:`raw_folder_files`) through one :class:`datasets.output.OutputPlan`:
     they appear all together or not at all. Those files replace the ones of
@@ -254,28 +243,18 @@ def write_raw_folder(
         angles and the session name (the folder's name is used) are not part
         of the raw format and are not written.
     folder : path-like
-    polhemus_format : {"ascii", "binary"}
-    units : {"in", "cm"}, Liberty position units
-    first_frame : int, the Liberty frame counter of the first frame
-    start_offsets : mapping of device (``polhemus``, ``cyberglove``, ``tekscan``) to s
-        Subtracted from that device's times and recorded as its
-        ``start_offset_s``. Liberty and Tekscan logs count time from their
-        first frame, so their offsets default to the stream's first time
-        (and must equal it); the glove's defaults to 0.
+
+    Liberty and Tekscan logs count time from their first frame, so the
+    stream's first time is subtracted from theirs and recorded as their
+    ``start_offset_s``; the glove's times are written as they are.
 
     Raises
     ------
     DatasetError
-        No tracker, a tracker in a file's own frame or with NaN samples, a label that clashes
-        with a device key, or an offset the log format cannot hold.
-    ValueError
-        Unknown ``polhemus_format`` or ``units``.
+        No tracker, a tracker in a file's own frame or with NaN samples, or a label that
+        clashes with a device key.
     """
     target = Path(folder)
-    if polhemus_format not in ("ascii", "binary"):
-        raise ValueError(f"polhemus_format must be 'ascii' or 'binary', not {polhemus_format!r}")
-    if units not in ("in", "cm"):
-        raise ValueError(f"units must be 'in' or 'cm', not {units!r}")
     tracker = session.tracker
     if tracker is None or tracker.samples == 0:
         raise DatasetError(f"{target}: session {session.name!r} has no tracker samples; "
@@ -290,40 +269,34 @@ def write_raw_folder(
     if clash:
         raise SessionFormatError(target / SESSION_FILE, clash[0],
                                  "a label name other than " + ", ".join(RESERVED_KEYS))
-    offsets = dict(start_offsets or {})
     doc: dict[str, Any] = dict(session.labels)
     plan = OutputPlan(overwrite=True)
-    for name in raw_folder_files(session, polhemus_format):
+    for name in raw_folder_files(session):
         plan.add(target / name)
     with plan:
         tmp = plan.stage_folder(target)
-        offset = _first_time_offset(target, "polhemus", tracker.t, offsets)
+        offset = float(tracker.t[0])
         fields = list(DEFAULT_FIELDS)
         rate = _nice_rate(tracker.rate_hz) if tracker.samples > 1 else DEFAULT_RATE_HZ
         shifted = TrackerStream(tracker.t - offset, tracker.positions, tracker.orientations,
                                 tracker.stations, tracker.frame)
-        name = LOG_NAMES[polhemus_format]
-        writer = write_liberty_ascii if polhemus_format == "ascii" else write_liberty_binary
-        writer(shifted, tmp / name, fields=fields, units=units, rate_hz=rate,
-               first_frame=first_frame)
+        write_liberty_ascii(shifted, tmp / LOG_NAMES["polhemus"], fields=fields, rate_hz=rate)
         doc["polhemus"] = {
-            "file": name, "format": polhemus_format, "units": units, "rate_hz": rate,
+            "file": LOG_NAMES["polhemus"], "format": "ascii", "units": "in", "rate_hz": rate,
             "fields": fields,
             "stations": {str(i + 1): role for i, role in enumerate(tracker.stations)},
             "frame": "polhemus", **_offset_entry(offset),
         }
         if session.glove is not None:
             glove = session.glove
-            offset = offsets.get("cyberglove", 0.0)
-            write_cyberglove(GloveStream(glove.t - offset, glove.raw, glove.sensor_names),
-                             tmp / LOG_NAMES["cyberglove"])
+            write_cyberglove(glove, tmp / LOG_NAMES["cyberglove"])
             doc["cyberglove"] = {"file": LOG_NAMES["cyberglove"],
-                                 "sensors": int(glove.raw.shape[1]), **_offset_entry(offset)}
+                                 "sensors": int(glove.raw.shape[1])}
             if glove.samples > 1:
                 doc["cyberglove"]["rate_hz"] = _nice_rate(glove.rate_hz)
         if session.tactile is not None and session.tactile.samples:
             tactile = session.tactile
-            offset = _first_time_offset(target, "tekscan", tactile.t, offsets)
+            offset = float(tactile.t[0])
             write_tekscan(TactileStream(tactile.t - offset, tactile.pressure_kpa,
                                         tactile.total_force_n, tactile.sensel_area_m2),
                           tmp / LOG_NAMES["tekscan"])
@@ -336,35 +309,20 @@ def write_raw_folder(
         (tmp / SESSION_FILE).write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
 
 
-def raw_folder_files(session: Session | None = None,
-                     polhemus_format: str = "ascii") -> tuple[str, ...]:
+def raw_folder_files(session: Session | None = None) -> tuple[str, ...]:
     """The files :func:`write_raw_folder` writes for ``session``.
 
     Parameters
     ----------
     session : Session, optional
         Without one, every file a session with all three devices gets.
-    polhemus_format : {"ascii", "binary"}
     """
-    names = [SESSION_FILE, LOG_NAMES[polhemus_format]]
+    names = [SESSION_FILE, LOG_NAMES["polhemus"]]
     if session is None or session.glove is not None:
         names.append(LOG_NAMES["cyberglove"])
     if session is None or (session.tactile is not None and session.tactile.samples):
         names.append(LOG_NAMES["tekscan"])
     return tuple(names)
-
-
-def _first_time_offset(
-    target: Path, device: str, t: Any, offsets: Mapping[str, float]
-) -> float:
-    """The offset of a log whose times count from its first frame: the first time."""
-    first = float(t[0])
-    offset = float(offsets.get(device, first))
-    if not math.isclose(offset, first, rel_tol=0.0, abs_tol=1e-9):
-        raise DatasetError(f"{target}: start offset of {device} must be its first sample's "
-                           f"time {first!r} s (its log counts from the first frame), "
-                           f"not {offset!r}")
-    return first
 
 
 def _offset_entry(offset: float) -> dict[str, float]:

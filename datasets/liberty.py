@@ -18,7 +18,7 @@ distortion int 0-2                               1
 ========== ===================================== =======
 
 Readers convert to metres and to the session frame (Polhemus +x forward,
-+y right, +z down becomes x, -y, -z); writers do the inverse. The byte
++y right, +z down becomes x, -y, -z); the ASCII writer does the inverse. The byte
 layout of binary records is in :mod:`datasets._liberty_binary`.
 """
 
@@ -267,7 +267,7 @@ def _records_to_write(
     first_frame: int,
     station_numbers: Sequence[int] | None,
 ) -> tuple[list[int], dict[str, np.ndarray]]:
-    """What both writers write: the station numbers and each item (:func:`_polhemus_items`).
+    """What a writer writes: the station numbers and each item (:func:`_polhemus_items`).
 
     Raises
     ------
@@ -364,28 +364,3 @@ def read_liberty_binary(
             str(int(station[bad[0]])),
         )
     return _to_stream(path, records, fields, units, rate_hz, stations, locate)
-
-
-def write_liberty_binary(
-    stream: TrackerStream,
-    path: _Path,
-    *,
-    fields: Sequence[str] = DEFAULT_FIELDS,
-    units: str = "in",
-    rate_hz: float = DEFAULT_RATE_HZ,
-    first_frame: int = 0,
-    station_numbers: Sequence[int] | None = None,
-) -> None:
-    """Write ``stream`` as a Liberty binary (F1) log (inverse of :func:`read_liberty_binary`).
-
-    Raises
-    ------
-    SessionFormatError
-        Unknown ``units`` or ``fields``, or ``station_numbers`` that do not fit.
-    """
-    numbers, items = _records_to_write(
-        path, stream, fields, units, rate_hz, first_frame, station_numbers
-    )
-    data = _binary.encode_records(numbers, items, fields, stream.samples)
-    with atomic_write(path, "wb") as handle:
-        handle.write(data)

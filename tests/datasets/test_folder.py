@@ -20,6 +20,7 @@ from datasets.session import (
     TactileStream,
     TrackerStream,
 )
+from tests.datasets.liberty_files import make_binary_folder
 
 ROLES = ("thumb", "index", "middle", "ring", "pinky", "object")
 AREA = 1.61e-5
@@ -57,7 +58,10 @@ def angle_between(q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
 def test_round_trip_within_format_precision(tmp_path: Path, fmt: str, units: str) -> None:
     session = make_session()
     folder = tmp_path / "s03_trial4"
-    write_raw_folder(session, folder, polhemus_format=fmt, units=units, first_frame=1234)
+    write_raw_folder(session, folder)
+    if fmt == "binary":
+        assert session.tracker is not None
+        make_binary_folder(folder, session.tracker, units=units, first_frame=1234)
     assert is_raw_folder(folder)
     back = read_raw_folder(folder)
     assert back.name == "s03_trial4"
@@ -88,24 +92,22 @@ def test_round_trip_within_format_precision(tmp_path: Path, fmt: str, units: str
 def test_start_offsets_are_recorded_and_restored(tmp_path: Path) -> None:
     session = make_session(1, t0=0.25)
     folder = tmp_path / "late"
-    write_raw_folder(session, folder, start_offsets={"cyberglove": 0.02})
+    write_raw_folder(session, folder)
     doc = json.loads((folder / "session.json").read_text())
     assert doc["polhemus"]["start_offset_s"] == 0.25
     assert doc["tekscan"]["start_offset_s"] == 0.25
-    assert doc["cyberglove"]["start_offset_s"] == 0.02
+    assert "start_offset_s" not in doc["cyberglove"]  # the glove's times are written as they are
     glove_log = (folder / "cyberglove.txt").read_text().splitlines()
-    assert glove_log[1].startswith("0.000000 ")  # the glove's own clock starts at 0
+    assert glove_log[1].startswith("0.020000 ")
+    # A glove whose own clock started 0.5 s after the session's.
+    doc["cyberglove"]["start_offset_s"] = 0.5
+    (folder / "session.json").write_text(json.dumps(doc))
     back = read_raw_folder(folder)
     assert back.tracker is not None and back.glove is not None and back.tactile is not None
     np.testing.assert_allclose(back.tracker.t[0], 0.25, atol=1e-12)
-    np.testing.assert_allclose(back.glove.t, session.glove.t, atol=1e-6)  # type: ignore[union-attr]
+    np.testing.assert_allclose(back.glove.t, session.glove.t + 0.5,  # type: ignore[union-attr]
+                               atol=1e-6)
     np.testing.assert_allclose(back.tactile.t[0], 0.25, atol=1e-12)
-
-
-def test_offset_a_liberty_log_cannot_hold(tmp_path: Path) -> None:
-    with pytest.raises(DatasetError, match=r"start offset of polhemus must be its first"):
-        write_raw_folder(make_session(), tmp_path / "x", start_offsets={"polhemus": 1.0})
-    assert list(tmp_path.iterdir()) == []
 
 
 def write_doc(folder: Path, doc: Any, logs: tuple[str, ...] = ("polhemus.txt",)) -> Path:

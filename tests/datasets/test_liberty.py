@@ -17,10 +17,10 @@ from datasets.liberty import (
     read_liberty_ascii,
     read_liberty_binary,
     write_liberty_ascii,
-    write_liberty_binary,
 )
 from datasets.rotations import canonical_quaternion, quaternion_to_matrix
 from datasets.session import TrackerStream
+from tests.datasets.liberty_files import write_liberty_binary
 
 INCH = 0.0254
 H = np.sqrt(0.5)

@@ -16,6 +16,7 @@ import pytest
 
 from datasets.folder import write_raw_folder
 from datasets.synthetic import simulate_dataset
+from tests.datasets.liberty_files import make_binary_folder
 from tests.prehension._cli import assert_one_line_error, run
 
 
@@ -25,7 +26,9 @@ def raw_session(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     root = tmp_path_factory.mktemp("raw")
     session = next(simulate_dataset(1, 1, 5))
     write_raw_folder(session, root / "ascii")
-    write_raw_folder(session, root / "binary", polhemus_format="binary")
+    write_raw_folder(session, root / "binary")
+    assert session.tracker is not None
+    make_binary_folder(root / "binary", session.tracker)
     return {"ascii": root / "ascii", "binary": root / "binary"}
 
 
