@@ -70,7 +70,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as folder:
         log = Path(folder) / "polhemus.txt"
         table = Path(folder) / "table.txt"
-        write_liberty_ascii(stream, log, first_frame=123456, newline="\r\n")
+        write_liberty_ascii(stream, log, first_frame=123456)
         text = log.read_text()
         # The same numbers without the station token, as loadtxt's reference input.
         plain = "\n".join(line.split(" ", 1)[1] for line in text.splitlines())

@@ -298,14 +298,12 @@ def write_liberty_ascii(
     rate_hz: float = DEFAULT_RATE_HZ,
     first_frame: int = 0,
     station_numbers: Sequence[int] | None = None,
-    newline: str = "\r\n",
-    station_suffix: str = "",
 ) -> None:
     """Write ``stream`` as a Liberty continuous ASCII log (inverse of :func:`read_liberty_ascii`).
 
     Frame counters are ``first_frame + round((t - t[0]) * rate_hz)``;
     timestamps are milliseconds from the first frame; distortion is 0.
-    Station tokens are two digits plus ``station_suffix`` (``01``, ``01C``).
+    Station tokens are two digits (``01``); lines end with CR LF.
 
     Raises
     ------
@@ -321,13 +319,13 @@ def write_liberty_ascii(
         formats += [spec] * FIELD_WIDTHS[name]
     row_format = " ".join(formats)
     flat = np.concatenate([items[name] for name in fields], axis=2).reshape(-1, len(formats))
-    tokens = [f"{v:02d}{station_suffix}" for v in numbers] * stream.samples
+    tokens = [f"{v:02d}" for v in numbers] * stream.samples
     lines = [
         f"{token} {row_format % tuple(row)}"
         for token, row in zip(tokens, flat.tolist(), strict=True)
     ]
     with atomic_write(path, "w") as handle:
-        handle.write(newline.join(lines) + newline)
+        handle.write("\r\n".join(lines) + "\r\n")
 
 
 def read_liberty_binary(

@@ -1,6 +1,6 @@
 """Writing the Liberty variants that no command writes, for the reader tests:
-binary (F1) logs, a raw folder whose log is binary or in other units.
-``simulate --raw`` writes ASCII logs in inches
+binary (F1) logs, a raw folder whose log is binary or in other units, station
+tokens with a suffix (``01C``). ``simulate --raw`` writes ASCII logs in inches
 (datasets.liberty.write_liberty_ascii); the project reads all of these."""
 
 from __future__ import annotations
@@ -48,6 +48,14 @@ def write_liberty_binary(
         out[name] = items[name]
     with atomic_write(path, "wb") as handle:
         handle.write(out.tobytes())
+
+
+def suffix_stations(path: Path, suffix: bytes) -> None:
+    """Append ``suffix`` to every station token of an ASCII log (``01`` -> ``01C``)."""
+    lines = path.read_bytes().split(b"\r\n")
+    path.write_bytes(b"\r\n".join(
+        line.replace(b" ", suffix + b" ", 1) if line else line for line in lines
+    ))
 
 
 def make_binary_folder(folder: Path, tracker: TrackerStream, *, units: str = "in",

@@ -20,7 +20,7 @@ from datasets.liberty import (
 )
 from datasets.rotations import canonical_quaternion, quaternion_to_matrix
 from datasets.session import TrackerStream
-from tests.datasets.liberty_files import write_liberty_binary
+from tests.datasets.liberty_files import suffix_stations, write_liberty_binary
 
 INCH = 0.0254
 H = np.sqrt(0.5)
@@ -132,9 +132,8 @@ def test_ascii_round_trip(tmp_path: Path, units: str, fields: tuple[str, ...]) -
     rng = np.random.default_rng(3)
     stream = random_stream(rng)
     path = tmp_path / "log.txt"
-    write_liberty_ascii(
-        stream, path, fields=fields, units=units, first_frame=98765, station_suffix="C"
-    )
+    write_liberty_ascii(stream, path, fields=fields, units=units, first_frame=98765)
+    suffix_stations(path, b"C")
     back = read_liberty_ascii(path, fields=fields, units=units)
     assert back.stations == stream.stations
     np.testing.assert_allclose(back.t, stream.t, atol=1e-12)
@@ -147,7 +146,8 @@ def test_ascii_round_trip(tmp_path: Path, units: str, fields: tuple[str, ...]) -
 def test_ascii_writer_format(tmp_path: Path) -> None:
     stream = random_stream(np.random.default_rng(0), n=2, stations=2)
     path = tmp_path / "log.txt"
-    write_liberty_ascii(stream, path, first_frame=7, station_numbers=[3, 5], station_suffix="C")
+    write_liberty_ascii(stream, path, first_frame=7, station_numbers=[3, 5])
+    suffix_stations(path, b"C")
     raw = path.read_bytes()
     lines = raw.split(b"\r\n")
     assert lines[-1] == b"" and len(lines) == 5
