@@ -42,7 +42,7 @@ FORCE_N = {"n": 1.0, "lbf": 4.4482216152605}
 AREA_M2 = {"mm2": 1e-6, "cm2": 1e-4, "in2": 0.00064516, "m2": 1.0}
 #: Area unit assumed when ``SENSEL_AREA`` has none.
 DEFAULT_AREA_UNIT = "mm2"
-#: Spelling of each unit in written exports.
+#: Spelling of each unit in an export.
 UNIT_NAMES = {
     "raw": "Raw",
     "kpa": "kPa",
@@ -52,8 +52,6 @@ UNIT_NAMES = {
     "n": "N",
     "lbf": "lbf",
 }
-#: Largest raw count written by :func:`write_tekscan` with ``units="raw"`` (8-bit sensels).
-RAW_FULL_SCALE = 255
 #: The cell of a blanked sensel (read in either case).
 _BLANK = "B"
 
@@ -213,37 +211,10 @@ def read_tekscan(path: _Path) -> TactileStream:
     return TactileStream(t=t, pressure_kpa=pressure, total_force_n=force, sensel_area_m2=area_m2)
 
 
-def write_tekscan(stream: TactileStream, path: _Path, *, units: str = "kPa") -> None:
-    """Write ``stream`` as a Tekscan ASCII movie export (inverse of :func:`read_tekscan`).
-
-    Parameters
-    ----------
-    stream : TactileStream
-    path : path-like
-    units : str
-        Unit of the written values: ``kPa``, ``N/cm^2``, ``MPa``, ``psi``,
-        ``N``, ``lbf`` (per-sensel force) or ``Raw`` (counts 0-255 with a
-        ``SCALE_FACTOR`` mapping the largest pressure to full scale).
-
-    Raises
-    ------
-    ValueError
-        For an unknown unit.
-    """
-    unit = _unit_key(units)
-    pressure = np.asarray(stream.pressure_kpa, dtype=float)
-    n, rows, cols = pressure.shape
-    scale = 1.0
-    if unit in PRESSURE_KPA:
-        cells = pressure / PRESSURE_KPA[unit]
-    elif unit in FORCE_N:
-        cells = pressure * 1000.0 * stream.sensel_area_m2 / FORCE_N[unit]
-    elif unit == "raw":
-        peak = float(np.nanmax(pressure)) if np.isfinite(pressure).any() else 0.0
-        scale = peak / RAW_FULL_SCALE if peak > 0 else 1.0
-        cells = np.rint(pressure / scale)
-    else:
-        raise ValueError(f"units must be one of {', '.join(UNIT_NAMES.values())}, not {units!r}")
+def write_tekscan(stream: TactileStream, path: _Path) -> None:
+    """Write ``stream`` as a Tekscan ASCII movie export in kPa (inverse of :func:`read_tekscan`)."""
+    cells = np.asarray(stream.pressure_kpa, dtype=float)
+    n, rows, cols = cells.shape
     rate_hz = stream.rate_hz if stream.rate_hz > 0 else 1.0
     numbers = 1 + np.rint((stream.t - (stream.t[0] if n else 0.0)) * rate_hz).astype(int)
     spacing_mm = float(np.sqrt(stream.sensel_area_m2 * 1e6))
@@ -257,11 +228,11 @@ def write_tekscan(stream: TactileStream, path: _Path, *, units: str = "kPa") -> 
         f"SENSEL_AREA {stream.sensel_area_m2 * 1e6:.9g} mm2",
         "NOISE_THRESHOLD 0",
         f"SECONDS_PER_FRAME {1.0 / rate_hz:.9g}",
-        f"SCALE_FACTOR {scale:.9g}",
+        "SCALE_FACTOR 1",
         "EXPONENT 0",
         f"START_FRAME {numbers[0] if n else 1}",
         f"END_FRAME {numbers[-1] if n else 0}",
-        f"UNITS {UNIT_NAMES[unit]}",
+        "UNITS kPa",
         "ASCII_DATA @@",
         "",
     ]

@@ -10,7 +10,8 @@ import pytest
 
 from datasets.errors import DatasetError, LogParseError
 from datasets.session import TactileStream
-from datasets.tekscan import read_tekscan, write_tekscan
+from datasets.tekscan import read_tekscan
+from tests.datasets.tekscan_files import write_tekscan_in
 
 AREA_M2 = 25e-6  # SENSEL_AREA 25.0 mm2 of the golden file
 FRAME_5 = [[10, 20, np.nan], [0, 5, 5]]
@@ -100,7 +101,7 @@ def test_round_trip(tmp_path: Path, units: str) -> None:
         sensel_area_m2=area,
     )
     path = tmp_path / "movie.csv"
-    write_tekscan(stream, path, units=units)
+    write_tekscan_in(stream, path, units)
     back = read_tekscan(path)
     np.testing.assert_allclose(back.t, stream.t, atol=1e-9)
     np.testing.assert_allclose(back.pressure_kpa, pressure, rtol=1e-7)
@@ -111,16 +112,10 @@ def test_round_trip(tmp_path: Path, units: str) -> None:
 def test_raw_round_trip_is_within_one_count(tmp_path: Path) -> None:
     pressure = np.random.default_rng(4).uniform(0, 255, size=(3, 2, 2))
     stream = TactileStream(np.arange(3) / 10.0, pressure, np.zeros(3), 1e-6)
-    write_tekscan(stream, tmp_path / "raw.csv", units="Raw")
+    write_tekscan_in(stream, tmp_path / "raw.csv", "Raw")
     back = read_tekscan(tmp_path / "raw.csv")
     step = pressure.max() / 255
     assert np.abs(back.pressure_kpa - pressure).max() <= step / 2 + 1e-9
-
-
-def test_writer_unknown_unit(tmp_path: Path) -> None:
-    stream = TactileStream(np.zeros(1), np.zeros((1, 1, 1)), np.zeros(1), 1e-6)
-    with pytest.raises(ValueError, match="units must be one of"):
-        write_tekscan(stream, tmp_path / "x.csv", units="bar")
 
 
 def lines_of(test_data: Path) -> list[str]:
