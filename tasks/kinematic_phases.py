@@ -59,50 +59,30 @@ class Segmentation:
         return None
 
 
-@dataclass(frozen=True)
-class KinematicConfig:
-    """Parameters of the wrist-only segmentation.
-
-    Defaults were chosen on the hand-polhemus dataset (330 trials; see
-    ``tests/tasks/test_kinematic_phases.py`` for the measured accuracy).
-
-    Attributes
-    ----------
-    smoothing_s : float
-        Moving-average window on the positions, s (0.15 s: the FasTrak wrist
-        track carries a ~20 Hz jitter that makes the raw speed useless for
-        finding minima).
-    peak_percentile : float
-        Percentile of the speed taken as the trial's peak speed (95: robust
-        to a single jump).
-    stop_fraction : float
-        A speed minimum is a contact only when the speed there is below this
-        fraction of the peak speed (0.2).
-    prominence_fraction : float
-        The speed must rise by this fraction of the peak speed on both sides
-        of a minimum (0.15); shallower dips are hesitations inside one
-        movement, not a stop.
-    contact_band_m : float
-        When ``up`` is known, a contact lies at most this high above the
-        lowest point of the motion, m (0.4: the wrist height at a grasp
-        varies with the object, 0.34 m at most between the two contacts of a
-        pick-and-place trial in the dataset).
-    min_samples : int
-        Fewest samples a trajectory needs (10).
-    moving_speed_m_s : float
-        A hand whose peak speed (``peak_percentile``) stays below this never
-        moved: no contact events (0.05 m/s; the 330 dataset trials peak at
-        1.15 m/s at the least, a still hand's smoothed speed is rounding noise,
-        ~1e-13 m/s, whose minima would otherwise count as contacts).
-    """
-
-    smoothing_s: float = 0.15
-    peak_percentile: float = 95.0
-    stop_fraction: float = 0.2
-    prominence_fraction: float = 0.15
-    contact_band_m: float = 0.4
-    min_samples: int = 10
-    moving_speed_m_s: float = 0.05
+# The wrist-only segmentation's parameters, chosen on the hand-polhemus dataset
+# (330 trials; tests/tasks/test_kinematic_phases.py holds the measured accuracy).
+#: Moving-average window on the positions, s: the FasTrak wrist track carries
+#: a ~20 Hz jitter that makes the raw speed useless for finding minima.
+SMOOTHING_S = 0.15
+#: Percentile of the speed taken as the trial's peak speed (robust to a single jump).
+PEAK_PERCENTILE = 95.0
+#: A speed minimum is a contact only when the speed there is below this
+#: fraction of the peak speed.
+STOP_FRACTION = 0.2
+#: The speed must rise by this fraction of the peak speed on both sides of a
+#: minimum; shallower dips are hesitations inside one movement, not a stop.
+PROMINENCE_FRACTION = 0.15
+#: When ``up`` is known, a contact lies at most this high above the lowest
+#: point of the motion, m: the wrist height at a grasp varies with the object,
+#: 0.34 m at most between the two contacts of a pick-and-place trial in the dataset.
+CONTACT_BAND_M = 0.4
+#: Fewest samples a trajectory needs.
+MIN_SAMPLES = 10
+#: A hand whose peak speed (:data:`PEAK_PERCENTILE`) stays below this, m/s,
+#: never moved: no contact events (the 330 dataset trials peak at 1.15 m/s at
+#: the least; a still hand's smoothed speed is rounding noise, ~1e-13 m/s,
+#: whose minima would otherwise count as contacts).
+MOVING_SPEED_M_S = 0.05
 
 
 @dataclass(frozen=True)
@@ -195,11 +175,7 @@ def online_stops(
 
 
 def contact_indices(
-    t: np.ndarray,
-    positions: np.ndarray,
-    config: KinematicConfig = KinematicConfig(),
-    *,
-    up: np.ndarray | None = None,
+    t: np.ndarray, positions: np.ndarray, *, up: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Sample indices of the contact changes and the smoothed trajectory.
 
@@ -207,10 +183,9 @@ def contact_indices(
     ----------
     t : ndarray, shape (n,), seconds, increasing
     positions : ndarray, shape (n, 3), metres
-    config : KinematicConfig
     up : ndarray, shape (3,), or None
         Unit vector away from the table; when given, minima higher than
-        ``config.contact_band_m`` above the lowest point are dropped.
+        :data:`CONTACT_BAND_M` above the lowest point are dropped.
 
     Returns
     -------
@@ -222,32 +197,28 @@ def contact_indices(
     TaskError
         On malformed input (see :func:`segment_kinematic`).
     """
-    t, positions, up_vector = _check_inputs(t, positions, up, config)
+    t, positions, up_vector = _check_inputs(t, positions, up)
     rate = 1.0 / float(np.median(np.diff(t)))
-    half = _signal.window_samples(config.smoothing_s, rate) // 2
+    half = _signal.window_samples(SMOOTHING_S, rate) // 2
     smoothed = _signal.moving_average(positions, half, half)
     hand_speed = _signal.speed(t, smoothed)
-    peak = float(np.percentile(hand_speed, config.peak_percentile))
-    if peak < config.moving_speed_m_s:
+    peak = float(np.percentile(hand_speed, PEAK_PERCENTILE))
+    if peak < MOVING_SPEED_M_S:
         return np.zeros(0, dtype=np.int64), smoothed  # the hand never moved
     relative = hand_speed / peak
     minima = [
         i
-        for i in _signal.valleys(relative, config.prominence_fraction)
-        if relative[i] < config.stop_fraction
+        for i in _signal.valleys(relative, PROMINENCE_FRACTION)
+        if relative[i] < STOP_FRACTION
     ]
     if up_vector is not None and minima:
         height = smoothed @ up_vector
-        minima = [i for i in minima if height[i] - height.min() <= config.contact_band_m]
+        minima = [i for i in minima if height[i] - height.min() <= CONTACT_BAND_M]
     return np.asarray(minima, dtype=np.int64), smoothed
 
 
 def segment_kinematic(
-    t: np.ndarray,
-    positions: np.ndarray,
-    config: KinematicConfig = KinematicConfig(),
-    *,
-    up: np.ndarray | None = None,
+    t: np.ndarray, positions: np.ndarray, *, up: np.ndarray | None = None
 ) -> Segmentation:
     """Phases and contact events of a trial from one hand sensor.
 
@@ -255,7 +226,6 @@ def segment_kinematic(
     ----------
     t : ndarray, shape (n,), seconds, increasing
     positions : ndarray, shape (n, 3), metres, any fixed frame
-    config : KinematicConfig
     up : ndarray, shape (3,), or None
         Direction away from the table in the positions' frame (``(0, 0, 1)``
         for the session frame; :func:`estimate_up` for a set of ``.traj``
@@ -274,11 +244,11 @@ def segment_kinematic(
     TaskError
         When ``t`` is not an increasing 1-D array matching ``positions``,
         ``positions`` is not a finite ``(n, 3)`` array, ``up`` is not a
-        non-zero 3-vector, or there are fewer than ``config.min_samples``
+        non-zero 3-vector, or there are fewer than :data:`MIN_SAMPLES`
         samples.
     """
     t = np.asarray(t, dtype=float)
-    indices, smoothed = contact_indices(t, positions, config, up=up)
+    indices, smoothed = contact_indices(t, positions, up=up)
     names = _event_names(len(indices))
     events = tuple(
         Event(name, float(t[i]), _as_tuple(smoothed[i]))
@@ -289,7 +259,6 @@ def segment_kinematic(
 
 def estimate_up(
     trajectories: Sequence[tuple[np.ndarray, np.ndarray]],
-    config: KinematicConfig = KinematicConfig(),
     *,
     trim_fraction: float = 0.2,
 ) -> np.ndarray:
@@ -306,7 +275,6 @@ def estimate_up(
     ----------
     trajectories : sequence of (t, positions)
         ``t`` shape (n,), seconds; ``positions`` shape (n, 3), metres.
-    config : KinematicConfig
     trim_fraction : float
         Share of contact points dropped as outliers before the refit.
 
@@ -322,7 +290,7 @@ def estimate_up(
     contacts: list[np.ndarray] = []
     ends: list[np.ndarray] = []
     for t, positions in trajectories:
-        indices, smoothed = contact_indices(t, positions, config)
+        indices, smoothed = contact_indices(t, positions)
         contacts.extend(smoothed[indices])
         ends.extend((smoothed[0], smoothed[-1]))
     if len(contacts) < 3:
@@ -371,7 +339,7 @@ def _as_tuple(point: np.ndarray) -> tuple[float, float, float]:
 
 
 def _check_inputs(
-    t: object, positions: object, up: object, config: KinematicConfig
+    t: object, positions: object, up: object
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """Coerce and validate the public arguments (see :func:`segment_kinematic`)."""
     points = check_points(positions, "positions")
@@ -381,7 +349,7 @@ def _check_inputs(
             f"t: expected a 1-D array of {points.shape[0]} times matching positions, "
             f"got shape {times.shape}"
         )
-    check_length(points, config.min_samples, "positions", "a kinematic segmentation")
+    check_length(points, MIN_SAMPLES, "positions", "a kinematic segmentation")
     if not np.all(np.isfinite(times)) or np.any(np.diff(times) <= 0):
         raise TaskError("t: expected finite, strictly increasing times in seconds")
     if up is None:

@@ -37,7 +37,7 @@ from tasks import _signal
 from tasks._checks import check_hand_tracker
 from tasks.errors import MissingStream, NoContact, TaskError
 from tasks.grasp_event import camera_phases
-from tasks.kinematic_phases import KinematicConfig, Segmentation, segment_kinematic
+from tasks.kinematic_phases import Segmentation, segment_kinematic
 
 __all__ = [
     "MissingStream",
@@ -88,8 +88,6 @@ class PhaseConfig:
     min_hold_s : float
         A static spell in the air shorter than this is a pause inside the
         transport, not a hold (0.1 s).
-    kinematic : KinematicConfig
-        Used when neither force nor an object sensor is present.
     """
 
     hand_speed_threshold_m_s: float = 0.005
@@ -101,7 +99,6 @@ class PhaseConfig:
     position_smoothing_s: float = 0.05
     force_smoothing_s: float = 0.03
     min_hold_s: float = 0.1
-    kinematic: KinematicConfig = KinematicConfig()
 
 
 def segment_phases(session: Session, config: PhaseConfig = PhaseConfig()) -> Segmentation:
@@ -143,8 +140,7 @@ def segment_phases(session: Session, config: PhaseConfig = PhaseConfig()) -> Seg
     if not has_force and not tracker.has("object"):
         up = _UP if tracker.frame == "session" else None
         try:
-            return segment_kinematic(tracker.t, tracker.hand_position(), config.kinematic,
-                                     up=up)
+            return segment_kinematic(tracker.t, tracker.hand_position(), up=up)
         except TaskError as error:
             raise TaskError(f"{session.name}: {error}") from None  # name the input
     return _segment_multimodal(session, tracker, config)

@@ -9,7 +9,6 @@ import pytest
 
 from tasks.errors import TaskError
 from tasks.kinematic_phases import (
-    KinematicConfig,
     Segmentation,
     estimate_up,
     segment_kinematic,
@@ -140,11 +139,10 @@ def test_polhemus_dataset_events_match_the_labelled_changes(polhemus_dataset: Pa
     errors: list[float] = []
     agree: dict[str, int] = {}
     total: dict[str, int] = {}
-    config = KinematicConfig()
     for path in sorted(polhemus_dataset.glob("*/*.traj")):
         positions, truth = _read_traj(path)
         t = np.arange(len(positions)) / RATE_HZ
-        seg = segment_kinematic(t, positions, config)
+        seg = segment_kinematic(t, positions)
         found = np.array([e.position for e in seg.events], dtype=float).reshape(-1, 3)
         folder = path.parent.name
         total[folder] = total.get(folder, 0) + 1
