@@ -1,6 +1,6 @@
 """The thresholds that define the action phases, read by both sides of a measurement.
 
-The detector (:class:`tasks.phases.PhaseConfig`) finds lift-off and the end
+The detector (:mod:`tasks.phases`) finds lift-off and the end
 of the release with them, and the simulator (:mod:`datasets.synthetic`)
 places its ground-truth phase boundaries with the same numbers, so that a
 simulated session's truth is what the detector is asked to find

@@ -2,10 +2,10 @@
 generalisation, and the steps of online classification."""
 
 from tasks.errors import TaskError, TrajectoryTooShort
-from tasks.phases import PhaseConfig, segment_phases
+from tasks.phases import segment_phases
 from tasks.steps import StepConfig, StepFeatures, extract_steps
 
 __all__ = [
-    "PhaseConfig", "StepConfig", "StepFeatures", "TaskError", "TrajectoryTooShort",
+    "StepConfig", "StepFeatures", "TaskError", "TrajectoryTooShort",
     "extract_steps", "segment_phases",
 ]

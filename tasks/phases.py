@@ -4,14 +4,14 @@ The rules of 003 §4.1 after Johansson & Flanagan's grasp-lift task:
 
 * ``reach`` - the hand moves to the object; no force, object static;
 * ``load`` - contact: grip force rises above its baseline, object static;
-* ``lift`` - the object rises more than ``lift_threshold_m`` above its
+* ``lift`` - the object rises more than ``LIFT_OFF_M`` above its
   resting height, until the vertical rise ends (horizontal carry starts, or
   the object stops rising);
 * ``hold`` - the object is static in the air while held (pick-and-lift);
 * ``transport`` - the held object moves after the lift or hold, until it
   touches the table again;
 * ``release`` - from the table touch until the grip force is back within
-  ``release_force_n`` of its baseline;
+  ``RELEASE_FORCE_N`` of its baseline;
 * ``withdraw`` - the rest of the recording, the hand moving away.
 
 Events: ``grasp`` at contact and ``release`` at the end of the release phase,
@@ -27,8 +27,6 @@ the data for want of it, so every phase but the last has ended for good.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from datasets.phase_thresholds import LIFT_OFF_M, RELEASE_FORCE_N
@@ -42,7 +40,6 @@ from tasks.kinematic_phases import Segmentation, segment_kinematic
 __all__ = [
     "MissingStream",
     "NoContact",
-    "PhaseConfig",
     "Segmentation",
     "check_hand_tracker",
     "segment_phases",
@@ -51,57 +48,35 @@ __all__ = [
 _UP = np.array([0.0, 0.0, 1.0])  # the session frame is z up (docs/formats.md#units-and-frames)
 
 
-@dataclass(frozen=True)
-class PhaseConfig:
-    """Thresholds of the multimodal phase rules; every default is from
-    docs/design.md#methods or stated.
-
-    Attributes
-    ----------
-    hand_speed_threshold_m_s : float
-        The hand moves above this speed (docs/design.md#methods: 5 mm/s); used to place contact
-        and release when there is no force signal.
-    lift_threshold_m : float
-        Lift-off: the object is more than this above its resting height
-        (:data:`datasets.phase_thresholds.LIFT_OFF_M`, 3 mm, which the
-        simulator's ground truth uses too).
-    release_force_n : float
-        Release ends when the grip force is back within this of its baseline
-        (:data:`datasets.phase_thresholds.RELEASE_FORCE_N`, 5 g ~ 0.05 N, as in
-        the simulator); also the level a force onset is traced back to.
-    contact_force_n : float
-        A contact is declared when the force exceeds the baseline by this
-        much (0.2 N: four times the release band, well above Tekscan noise
-        of a few hundredths of a newton, far below a grip of 1-10 N); its
-        onset is then traced back to the last sample within
-        ``release_force_n`` of the baseline.
-    object_speed_threshold_m_s : float
-        The object is moving above this speed (0.02 m/s: a smoothed 240 Hz
-        track of a static object stays below it; a carry is far faster).
-    baseline_s : float
-        Initial span, s, during which the hand reaches and nothing touches
-        the object: force baseline and resting height are its medians (0.2).
-    position_smoothing_s : float
-        Moving-average window on positions before speeds, s (0.05).
-    force_smoothing_s : float
-        Moving-average window on the total force, s (0.03).
-    min_hold_s : float
-        A static spell in the air shorter than this is a pause inside the
-        transport, not a hold (0.1 s).
-    """
-
-    hand_speed_threshold_m_s: float = 0.005
-    lift_threshold_m: float = LIFT_OFF_M
-    release_force_n: float = RELEASE_FORCE_N
-    contact_force_n: float = 0.2
-    object_speed_threshold_m_s: float = 0.02
-    baseline_s: float = 0.2
-    position_smoothing_s: float = 0.05
-    force_smoothing_s: float = 0.03
-    min_hold_s: float = 0.1
+# The thresholds of the multimodal phase rules (docs/design.md#methods or as
+# stated); lift-off and the release band are datasets.phase_thresholds'
+# LIFT_OFF_M (3 mm) and RELEASE_FORCE_N (5 g ~ 0.05 N), which the simulator's
+# ground truth uses too; the release band is also the level a force onset is
+# traced back to.
+#: The hand moves above this speed, m/s (docs/design.md#methods: 5 mm/s); used
+#: to place contact and release when there is no force signal.
+HAND_SPEED_M_S = 0.005
+#: A contact is declared when the force exceeds the baseline by this much, N
+#: (four times the release band, well above Tekscan noise of a few hundredths
+#: of a newton, far below a grip of 1-10 N); its onset is then traced back to
+#: the last sample within ``RELEASE_FORCE_N`` of the baseline.
+CONTACT_FORCE_N = 0.2
+#: The object is moving above this speed, m/s (a smoothed 240 Hz track of a
+#: static object stays below it; a carry is far faster).
+OBJECT_SPEED_M_S = 0.02
+#: Initial span, s, during which the hand reaches and nothing touches the
+#: object: force baseline and resting height are its medians.
+BASELINE_S = 0.2
+#: Moving-average window on positions before speeds, s.
+POSITION_SMOOTHING_S = 0.05
+#: Moving-average window on the total force, s.
+FORCE_SMOOTHING_S = 0.03
+#: A static spell in the air shorter than this, s, is a pause inside the
+#: transport, not a hold.
+MIN_HOLD_S = 0.1
 
 
-def segment_phases(session: Session, config: PhaseConfig = PhaseConfig()) -> Segmentation:
+def segment_phases(session: Session) -> Segmentation:
     """Segment a session into action phases and contact events.
 
     Parameters
@@ -112,7 +87,6 @@ def segment_phases(session: Session, config: PhaseConfig = PhaseConfig()) -> Seg
         station the multimodal rules apply; otherwise the hand station
         alone (:func:`tasks.kinematic_phases.segment_kinematic`, z up in the
         session frame, no height test in a file's own frame).
-    config : PhaseConfig
 
     Returns
     -------
@@ -143,27 +117,25 @@ def segment_phases(session: Session, config: PhaseConfig = PhaseConfig()) -> Seg
             return segment_kinematic(tracker.t, tracker.hand_position(), up=up)
         except TaskError as error:
             raise TaskError(f"{session.name}: {error}") from None  # name the input
-    return _segment_multimodal(session, tracker, config)
+    return _segment_multimodal(session, tracker)
 
 
-def _segment_multimodal(
-    session: Session, tracker: TrackerStream, config: PhaseConfig
-) -> Segmentation:
+def _segment_multimodal(session: Session, tracker: TrackerStream) -> Segmentation:
     """The 003 §4.1 rules on the tracker's time base."""
     t = np.asarray(tracker.t, dtype=float)
     if t.shape[0] < 3 or np.any(np.diff(t) <= 0):
         raise TaskError(f"{session.name}: tracker t: expected at least 3 increasing times")
     rate = 1.0 / float(np.median(np.diff(t)))
-    half = _signal.window_samples(config.position_smoothing_s, rate) // 2
+    half = _signal.window_samples(POSITION_SMOOTHING_S, rate) // 2
     grip = _signal.moving_average(_grip_point(tracker), half, half)
     hand_speed = _signal.speed(t, grip)
-    at_rest = t <= t[0] + config.baseline_s
+    at_rest = t <= t[0] + BASELINE_S
 
     excess = None
     if session.tactile is not None and session.tactile.samples > 0:
         tactile = session.tactile
         force = np.interp(t, tactile.t, np.asarray(tactile.total_force_n, dtype=float))
-        force_half = _signal.window_samples(config.force_smoothing_s, rate) // 2
+        force_half = _signal.window_samples(FORCE_SMOOTHING_S, rate) // 2
         force = _signal.moving_average(force, force_half, force_half)
         excess = force - float(np.median(force[at_rest]))
 
@@ -172,20 +144,20 @@ def _segment_multimodal(
     else:
         body = grip  # a held object moves with the grip point
 
-    contact = _contact_index(excess, hand_speed, body, at_rest, config)
+    contact = _contact_index(excess, hand_speed, body, at_rest)
     if contact is None:
         raise NoContact(f"{session.name}: no contact found (force or object never changes)")
     height = body @ _UP
     # Resting height just before contact: slow tracker drift since the start
     # must not eat into the 3 mm lift threshold.
-    before = slice(int(np.searchsorted(t, t[contact] - config.baseline_s)), contact + 1)
+    before = slice(int(np.searchsorted(t, t[contact] - BASELINE_S)), contact + 1)
     rest = float(np.median(height[before]))
-    raised = height - rest > config.lift_threshold_m
+    raised = height - rest > LIFT_OFF_M
 
     lift_off = _signal.first_true(raised, contact)
     if lift_off is None:
         # Touched but never lifted: load until release, no lift or transport.
-        release_end = _release_end(excess, hand_speed, contact, config)
+        release_end = _release_end(excess, hand_speed, contact)
         if release_end is None:
             # the grip goes on: the load is in progress
             return _build(t, grip, [("reach", 0), ("load", contact)], contact, None)
@@ -197,11 +169,11 @@ def _segment_multimodal(
     horizontal = _signal.moving_average(
         np.linalg.norm(body_velocity[:, :2], axis=1), half, half)
     vertical = body_velocity[:, 2]
-    moving = np.linalg.norm(body_velocity, axis=1) > config.object_speed_threshold_m_s
+    moving = np.linalg.norm(body_velocity, axis=1) > OBJECT_SPEED_M_S
     # The vertical rise ends when the path turns sideways (the carry starts) or
     # when the object stops rising (the lift height is reached).
-    sideways = horizontal > np.maximum(config.object_speed_threshold_m_s, np.abs(vertical))
-    end_of_rise = sideways | (vertical < config.object_speed_threshold_m_s)
+    sideways = horizontal > np.maximum(OBJECT_SPEED_M_S, np.abs(vertical))
+    end_of_rise = sideways | (vertical < OBJECT_SPEED_M_S)
     lift_end = _signal.first_true(end_of_rise, lift_off + 1)
     if lift_end is None:
         # still rising where the data end: the lift is in progress
@@ -211,7 +183,7 @@ def _segment_multimodal(
     down = _signal.first_true(~raised, lift_end)
     touch = len(t) - 1 if down is None else down
     # Touch is where the object stops descending, at or after the 3 mm crossing.
-    settled = _signal.first_true(vertical > -config.object_speed_threshold_m_s, touch)
+    settled = _signal.first_true(vertical > -OBJECT_SPEED_M_S, touch)
     touch = touch if settled is None else settled
 
     boundaries = [("reach", 0), ("load", contact), ("lift", lift_off)]
@@ -222,14 +194,14 @@ def _segment_multimodal(
     if (
         still is not None
         and restart is not None
-        and t[still] - t[lift_end] < config.min_hold_s
-        and t[restart] - t[still] >= config.min_hold_s
+        and t[still] - t[lift_end] < MIN_HOLD_S
+        and t[restart] - t[still] >= MIN_HOLD_S
         and restart < touch
     ):
         boundaries += [("hold", lift_end), ("transport", restart)]
     else:
         boundaries += [("transport", lift_end)]
-    release_end = _release_end(excess, hand_speed, touch, config)
+    release_end = _release_end(excess, hand_speed, touch)
     boundaries += [("release", touch)]
     return _build(t, grip, boundaries, contact, release_end)
 
@@ -246,35 +218,32 @@ def _contact_index(
     hand_speed: np.ndarray,
     body: np.ndarray,
     at_rest: np.ndarray,
-    config: PhaseConfig,
 ) -> int | None:
     """First contact: the force onset, or without force the hand's stop before the lift."""
     if excess is not None:
-        crossing = _signal.first_true(excess > config.contact_force_n)
+        crossing = _signal.first_true(excess > CONTACT_FORCE_N)
         if crossing is None:
             return None
         # Trace the onset back to where the force last sat at its baseline.
-        quiet = _signal.last_true(excess <= config.release_force_n, crossing)
+        quiet = _signal.last_true(excess <= RELEASE_FORCE_N, crossing)
         return 0 if quiet is None else quiet + 1
     rest = np.median(body[at_rest], axis=0)
-    displaced = np.linalg.norm(body - rest, axis=1) > config.lift_threshold_m
+    displaced = np.linalg.norm(body - rest, axis=1) > LIFT_OFF_M
     moved = _signal.first_true(displaced)
     if moved is None:
         return None
-    fast = _signal.last_true(hand_speed > config.hand_speed_threshold_m_s, moved)
+    fast = _signal.last_true(hand_speed > HAND_SPEED_M_S, moved)
     stop = (fast + 1) if fast is not None else moved
     # Hand noise can keep the speed over 5 mm/s; then take the slowest sample.
     return stop if stop < moved else int(np.argmin(hand_speed[: moved + 1]))
 
 
-def _release_end(
-    excess: np.ndarray | None, hand_speed: np.ndarray, touch: int, config: PhaseConfig
-) -> int | None:
-    """Where the force is back within ``release_force_n`` of baseline (else the hand
+def _release_end(excess: np.ndarray | None, hand_speed: np.ndarray, touch: int) -> int | None:
+    """Where the force is back within ``RELEASE_FORCE_N`` of baseline (else the hand
     leaves); None when that has not happened by the end of the data."""
     if excess is not None:
-        return _signal.first_true(np.abs(excess) <= config.release_force_n, touch)
-    return _signal.first_true(hand_speed > config.hand_speed_threshold_m_s, touch)
+        return _signal.first_true(np.abs(excess) <= RELEASE_FORCE_N, touch)
+    return _signal.first_true(hand_speed > HAND_SPEED_M_S, touch)
 
 
 def _build(

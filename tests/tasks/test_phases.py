@@ -7,7 +7,7 @@ import pytest
 
 from datasets.session import Session, TactileStream, TrackerStream
 from tasks.errors import TaskError
-from tasks.phases import MissingStream, PhaseConfig, segment_phases
+from tasks.phases import MissingStream, segment_phases
 
 TRACKER_HZ = 240.0
 TACTILE_HZ = 100.0
@@ -181,7 +181,7 @@ def test_untouched_object_has_no_contact() -> None:
     flat = np.full(tactile.samples, 0.1)
     quiet = TactileStream(tactile.t, tactile.pressure_kpa, flat, tactile.sensel_area_m2)
     with pytest.raises(TaskError, match="no contact found"):
-        segment_phases(Session("s", tracker=session.tracker, tactile=quiet), PhaseConfig())
+        segment_phases(Session("s", tracker=session.tracker, tactile=quiet))
 
 
 def test_simulated_dataset_meets_the_acceptance_bar() -> None:
