@@ -11,7 +11,6 @@ been followed for long, or it is lost to the template while the hand is away.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any, Protocol
 
 import cv2
@@ -26,60 +25,40 @@ class Locator(Protocol):
     def locate(self, frame_bgr: np.ndarray, roi: Box | None = None) -> Any: ...
 
 
-@dataclass(frozen=True)
-class ObjectWatchConfig:
-    """When to run SIFT again and how to follow the object in between.
-
-    Attributes
-    ----------
-    redetect_every : int
-        SIFT re-detection period while the hand is away from the object, frames
-        (corrects slow drift of the template following).
-    redetect_min_interval : int
-        Least frames between two re-detections after the template lost the object.
-    search_every : int
-        Period of whole-frame SIFT searches while the object is not found, frames.
-    roi_margin : float
-        Re-detection searches the object's box grown by this many object sizes.
-    follow_scale : float
-        Resolution of the template following, fraction of the frame's (0.25:
-        a 150 px object is a 37 px template, its sub-pixel peak within about
-        a px of the frame's; a third cheaper than 0.5 at the same object error).
-    max_shift_px : int
-        Farthest the object is followed from one frame to the next, px.
-    unchanged_ncc : float
-        Score at the current place from which the object is taken as unmoved
-        (the search is skipped).
-    follow_min_ncc : float
-        Below this best score the template has lost the object (covered, turned).
-    hold_frames : int
-        The object is reported where it was last seen for at most this many
-        frames after the template lost it.
-    max_size_change : float
-        A detection whose size differs from the first one's by more than this
-        fraction is rejected (a degenerate homography).
-    same_colour_levels : int
-        A pixel of the object's box "still shows the object" when no BGR
-        channel differs by more than this from the object's look at the last
-        detection (grey levels; above lighting drift and noise).
-    far_check_every : int
-        While the hand is away and the object was last seen unmoved, it is
-        followed only every this many frames: nothing else moves it (1: every
-        frame).
-    """
-
-    redetect_every: int = 90
-    redetect_min_interval: int = 10
-    search_every: int = 15
-    roi_margin: float = 0.25
-    follow_scale: float = 0.25
-    max_shift_px: int = 16
-    unchanged_ncc: float = 0.93
-    follow_min_ncc: float = 0.5
-    hold_frames: int = 60
-    max_size_change: float = 0.3
-    same_colour_levels: int = 40
-    far_check_every: int = 5
+# When SIFT runs again and how the object is followed in between.
+#: SIFT re-detection period while the hand is away from the object, frames
+#: (corrects slow drift of the template following).
+REDETECT_EVERY = 90
+#: Least frames between two re-detections after the template lost the object.
+REDETECT_MIN_INTERVAL = 10
+#: Period of whole-frame SIFT searches while the object is not found, frames.
+SEARCH_EVERY = 15
+#: Re-detection searches the object's box grown by this many object sizes.
+ROI_MARGIN = 0.25
+#: Resolution of the template following, fraction of the frame's (a 150 px
+#: object is a 37 px template, its sub-pixel peak within about a px of the
+#: frame's; a third cheaper than 0.5 at the same object error).
+FOLLOW_SCALE = 0.25
+#: Farthest the object is followed from one frame to the next, px.
+MAX_SHIFT_PX = 16
+#: Score at the current place from which the object is taken as unmoved (the
+#: search is skipped).
+UNCHANGED_NCC = 0.93
+#: Below this best score the template has lost the object (covered, turned).
+FOLLOW_MIN_NCC = 0.5
+#: The object is reported where it was last seen for at most this many frames
+#: after the template lost it.
+HOLD_FRAMES = 60
+#: A detection whose size differs from the first one's by more than this
+#: fraction is rejected (a degenerate homography).
+MAX_SIZE_CHANGE = 0.3
+#: A pixel of the object's box "still shows the object" when no BGR channel
+#: differs by more than this from the object's look at the last detection
+#: (grey levels; above lighting drift and noise).
+SAME_COLOUR_LEVELS = 40
+#: While the hand is away and the object was last seen unmoved, it is followed
+#: only every this many frames: nothing else moves it.
+FAR_CHECK_EVERY = 5
 
 
 def _outline_size(corners: np.ndarray) -> float:
@@ -99,9 +78,8 @@ class ObjectWatch:
     inliers : int, RANSAC inliers of the detection being followed
     """
 
-    def __init__(self, locator: Locator, config: ObjectWatchConfig, frame_size: tuple[int, int]):
+    def __init__(self, locator: Locator, frame_size: tuple[int, int]):
         self.locator = locator
-        self.config = config
         self.frame_size = frame_size
         self.corners: np.ndarray | None = None
         # the template's centre as detected, moved with the outline: under
@@ -160,11 +138,10 @@ class ObjectWatch:
 
     # ---------------------------------------------------------------- SIFT
     def _detect(self, index: int, frame: np.ndarray) -> None:
-        c = self.config
         roi = None
         box = self.box
         if box is not None:
-            grow = c.roi_margin * self.size
+            grow = ROI_MARGIN * self.size
             x, y, w, h = box
             roi = clip_box((x - grow, y - grow, w + 2 * grow, h + 2 * grow), self.frame_size)
         self._last_try = index
@@ -175,7 +152,7 @@ class ObjectWatch:
         size = _outline_size(corners)
         if size <= 0:
             return
-        if self._first_size and abs(size / self._first_size - 1.0) > c.max_size_change:
+        if self._first_size and abs(size / self._first_size - 1.0) > MAX_SIZE_CHANGE:
             return
         self._first_size = self._first_size or size
         self.corners = corners
@@ -193,7 +170,7 @@ class ObjectWatch:
             return
         x, y, w, h = box
         grey = cv2.cvtColor(frame[y : y + h, x : x + w], cv2.COLOR_BGR2GRAY)
-        s = self.config.follow_scale
+        s = FOLLOW_SCALE
         small = cv2.resize(grey, None, fx=s, fy=s, interpolation=cv2.INTER_AREA)
         self._template = small if min(small.shape) >= 8 else None
         zero = small.astype(np.float32).ravel()
@@ -236,7 +213,7 @@ class ObjectWatch:
         seen = frame[fy0:fy1:step, fx0:fx1:step]
         diff = np.abs(seen.astype(np.int16) - look).max(axis=2)
         region = prob[my0:my1, mx0:mx1]
-        region[diff <= self.config.same_colour_levels] = 0
+        region[diff <= SAME_COLOUR_LEVELS] = 0
 
     # ------------------------------------------------------------ following
     def _score(self, window: np.ndarray) -> float:
@@ -254,11 +231,10 @@ class ObjectWatch:
         """Move the outline to the template's best match nearby; return its score."""
         if self._template is None or self.corners is None:
             return 0.0
-        c = self.config
-        s = c.follow_scale
+        s = FOLLOW_SCALE
         th, tw = self._template.shape
         x, y = int(round(self._origin[0])), int(round(self._origin[1]))
-        m = c.max_shift_px
+        m = MAX_SHIFT_PX
         rx, ry, rw, rh = clip_box(
             (x - m, y - m, tw / s + 2 * m, th / s + 2 * m), self.frame_size
         )
@@ -272,11 +248,11 @@ class ObjectWatch:
         hy = min(max(round((y - ry) * s), 0), region.shape[0] - th)
         window = region[hy : hy + th, hx : hx + tw]
         score_here = self._score(window)
-        if score_here >= c.unchanged_ncc:
+        if score_here >= UNCHANGED_NCC:
             return score_here
         scores = cv2.matchTemplate(region, self._template, cv2.TM_CCOEFF_NORMED)
         _, best, _, (bx, by) = cv2.minMaxLoc(scores)
-        if best < c.follow_min_ncc:
+        if best < FOLLOW_MIN_NCC:
             return float(best)
         # sub-pixel peak: a parabola through the best score and its neighbours
         peak = np.array([bx, by], dtype=np.float64)
@@ -298,24 +274,23 @@ class ObjectWatch:
 
     def step(self, index: int, frame: np.ndarray, hand_near: bool) -> None:
         """Follow the object in this frame and re-detect it when due."""
-        c = self.config
         if self.corners is None:
-            if index - self._last_try >= c.search_every:
+            if index - self._last_try >= SEARCH_EVERY:
                 self._detect(index, frame)
             return
         away = not hand_near
-        if away and self._unmoved and index - self._last_follow < c.far_check_every:
+        if away and self._unmoved and index - self._last_follow < FAR_CHECK_EVERY:
             # the object stands where it was last seen unmoved: only the hand moves it
             self._last_good = index
             return
         score = self._follow(frame)
         self._last_follow = index
-        self._unmoved = score >= c.unchanged_ncc
-        if score >= c.follow_min_ncc:
+        self._unmoved = score >= UNCHANGED_NCC
+        if score >= FOLLOW_MIN_NCC:
             self._last_good = index
-        periodic = away and index - self._last_detect >= c.redetect_every
-        lost = score < c.follow_min_ncc and away
-        if (periodic or lost) and index - self._last_try >= c.redetect_min_interval:
+        periodic = away and index - self._last_detect >= REDETECT_EVERY
+        lost = score < FOLLOW_MIN_NCC and away
+        if (periodic or lost) and index - self._last_try >= REDETECT_MIN_INTERVAL:
             self._detect(index, frame)
-        if self.corners is not None and index - self._last_good > c.hold_frames:
+        if self.corners is not None and index - self._last_good > HOLD_FRAMES:
             self.corners, self._template, self.inliers = None, None, 0

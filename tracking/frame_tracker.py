@@ -19,7 +19,7 @@ import numpy as np
 from perception.constraints import Box, KinematicConstraints, clip_box
 from perception.skin import SkinConfig, SkinModel
 from tasks.grasp_event import GraspConfig, box_gap
-from tracking._object_watch import ObjectWatch, ObjectWatchConfig
+from tracking._object_watch import ObjectWatch
 from tracking.camshift import CamshiftConfig, CamshiftTracker, Predictor
 from tracking.errors import VideoError
 from tracking.hand_choice import Blob, HandChoiceConfig, HandChooser
@@ -37,8 +37,6 @@ class TrackConfig:
         of :mod:`tracking.kalman`).
     grasp : GraspConfig
         The grasp rule (:func:`tasks.grasp_event.grasp_frame`).
-    object_watch : ObjectWatchConfig
-        When SIFT runs again and how the object is followed in between.
     skin_object_fraction : float
         The object is skin-coloured when this fraction of its box is skin; then
         the skin map is zeroed where the frame still shows the object as it
@@ -74,7 +72,6 @@ class TrackConfig:
 
     predictor: str = "holt"
     grasp: GraspConfig = field(default_factory=GraspConfig)
-    object_watch: ObjectWatchConfig = field(default_factory=ObjectWatchConfig)
     skin_object_fraction: float = 0.2
     face_grow: float = 0.25
     face_frames: int = 10

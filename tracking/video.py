@@ -171,8 +171,7 @@ def track_video(
             from perception.sift import ObjectLocator
 
             locator = ObjectLocator(template_bgr)
-        watch = None if locator is None else ObjectWatch(locator, config.object_watch,
-                                                         frame_size)
+        watch = None if locator is None else ObjectWatch(locator, frame_size)
         loop = FrameTracker(config, skin, constraints, face, frame_size, video_fps, source,
                             watch, background=first[0])
         # a second thread only where OpenCV may use more than one: not in a

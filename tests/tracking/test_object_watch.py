@@ -8,7 +8,7 @@ import cv2
 import numpy as np
 import pytest
 
-from tracking._object_watch import ObjectWatch, ObjectWatchConfig
+from tracking._object_watch import ObjectWatch
 
 SIZE = (640, 480)
 CORNERS = np.array([[301.0, 203.0], [421.0, 203.0], [421.0, 313.0], [301.0, 313.0]])
@@ -34,7 +34,7 @@ def _scene(seed: int) -> np.ndarray:
 
 
 def _watch(frame: np.ndarray) -> ObjectWatch:
-    watch = ObjectWatch(_FixedLocator(), ObjectWatchConfig(), SIZE)
+    watch = ObjectWatch(_FixedLocator(), SIZE)
     watch.step(0, frame, hand_near=False)
     assert watch.corners is not None
     return watch
@@ -86,7 +86,7 @@ def test_the_detected_centre_is_followed_not_the_corners_mean() -> None:
             return type("Found", (), {"corners": CORNERS, "inliers": 30, "center": centre})()
 
     frame = _scene(5)
-    watch = ObjectWatch(_Perspective(), ObjectWatchConfig(), SIZE)
+    watch = ObjectWatch(_Perspective(), SIZE)
     watch.step(0, frame, hand_near=False)
     assert watch.center is not None and np.allclose(watch.center, centre)
     watch.step(1, np.roll(frame, (4, 6), axis=(0, 1)), hand_near=True)
