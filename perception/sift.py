@@ -21,6 +21,46 @@ import numpy as np
 from perception.errors import TooFewFeatures
 from perception.image_file import read_image
 
+#: A smaller object in the frame holds fewer keypoints: it needs only this many
+#: inliers per px of its size (square root of its outline's area), but at
+#: least :data:`MIN_INLIERS_SMALL` (12 from 168 px, 6 at 84 px; the
+#: plausibility checks keep a 6-inlier fit honest).
+INLIERS_PER_PX = 1.0 / 14.0
+#: Fewest inliers any detection needs (a homography needs 4).
+MIN_INLIERS_SMALL = 6
+#: RANSAC inlier threshold, px in the frame.
+RANSAC_REPROJ_PX = 5.0
+#: The homography is fitted again to those inliers with this tighter
+#: threshold, which halves the median centre error on compressed video; the
+#: refit is used only if it keeps the inliers a detection needs.
+REFINE_REPROJ_PX = 1.0
+#: Fewest keypoints the template must have.
+MIN_TEMPLATE_FEATURES = 20
+#: Each reduced template is also taken blurred by these Gaussian sigmas, px,
+#: and the keypoints pooled: a webcam frame is soft and compressed, and a sharp
+#: template's keypoints then find no partner (on the simulator's webcam scenes
+#: 1.5 gives 2-3x the inliers), while on a sharp frame the sharp template
+#: localises best.
+TEMPLATE_BLUR_PX = (0.0, 1.5)
+#: SIFT's ``contrastThreshold`` (OpenCV's default 0.04 finds too few keypoints
+#: on a soft, compressed frame).
+CONTRAST_THRESHOLD = 0.02
+#: Bounds on the projected template's area over its own area, i.e. on the
+#: squared scale (between 1/10 and 4 times the template size).
+AREA_RATIO = (0.01, 16.0)
+#: Largest ratio of the lengths of opposite sides of the projected
+#: quadrilateral; a strong perspective beyond this is implausible.
+MAX_SIDE_RATIO = 3.0
+#: Largest |cos| of an interior angle of the quadrilateral (every angle within
+#: 45-135 degrees), bounding skew.
+MAX_CORNER_COS = 0.7
+#: Lowe's ratio of the coarse pass (looser: fewer features survive).
+COARSE_RATIO = 0.8
+#: The coarse outline's box is grown by this many object sizes per side (at
+#: 0.2 the box can cut the object, and the search in it may accept a wrong
+#: outline 40 px off).
+COARSE_MARGIN = 0.35
+
 
 @dataclass(frozen=True)
 class SiftConfig:
@@ -32,23 +72,8 @@ class SiftConfig:
         Lowe's ratio test: keep a match when its distance is below ``ratio``
         times the second-best (0.75).
     min_inliers : int
-        Fewest RANSAC inliers a detection of a large object needs (12).
-    inliers_per_px : float
-        A smaller object in the frame holds fewer keypoints: it needs only
-        this many inliers per px of its size (square root of its outline's
-        area), but at least ``min_inliers_small`` (1/14: 12 from 168 px, 6 at
-        84 px; the plausibility checks below keep a 6-inlier fit honest).
-    min_inliers_small : int
-        Fewest inliers any detection needs (6).
-    ransac_reproj_px : float
-        RANSAC inlier threshold, px in the frame (5.0).
-    refine_reproj_px : float
-        The homography is fitted again to those inliers with this tighter
-        threshold, which halves the median centre error on compressed video;
-        the refit is used only if it keeps ``min_inliers`` matches (1.0; 0
-        skips the refit).
-    min_template_features : int
-        Fewest keypoints the template must have (20).
+        Fewest RANSAC inliers a detection of a large object needs (12); a
+        smaller one needs fewer (:data:`INLIERS_PER_PX`).
     template_sides_px : tuple of int
         The template's keypoints are found at each of these sizes of its
         longer side (``INTER_AREA``) and pooled, mapped back to the template's
@@ -56,27 +81,9 @@ class SiftConfig:
         is). An object seen by a 640 x 480 webcam spans 80-200 px and SIFT
         matches across scale only within an octave or so, so keypoints of a
         large photograph's finest detail are never matched.
-    template_blur_px : tuple of float
-        Each reduced template is also taken blurred by these Gaussian sigmas,
-        px, and the keypoints pooled ((0.0, 1.5)): a webcam frame is soft and
-        compressed, and a sharp template's keypoints then find no partner (on
-        the simulator's webcam scenes 1.5 gives 2-3x the inliers), while on a
-        sharp frame the sharp template localises best.
-    contrast_threshold : float
-        SIFT's ``contrastThreshold`` (0.02; OpenCV's default 0.04 finds too few
-        keypoints on a soft, compressed frame).
     mirrored : bool
         Also look for the mirrored template, as a selfie view (a mirrored
         webcam) shows the object, when the plain one is not found (True).
-    min_area_ratio, max_area_ratio : float
-        Bounds on the projected template's area over its own area, i.e. on the
-        squared scale (0.01 - 16: between 1/10 and 4 times the template size).
-    max_side_ratio : float
-        Largest ratio of the lengths of opposite sides of the projected
-        quadrilateral (3.0); a strong perspective beyond this is implausible.
-    max_corner_cos : float
-        Largest |cos| of an interior angle of the quadrilateral (0.7: every
-        angle within 45-135 degrees), bounding skew.
     upright : bool
         The template must not be seen upside down, its top within 45 degrees
         of straight down (True): an object on a desk is not, while a print of symmetric
@@ -89,53 +96,33 @@ class SiftConfig:
         full-resolution search then runs only in that box (0 disables it).
         When the box holds no detection the whole frame is searched (3x the
         cost: 0.4 or 0.45 fail on some simulated videos where 0.5 does not).
-    coarse_ratio : float
-        Lowe's ratio of the coarse pass (0.8, looser: fewer features survive).
     coarse_min_inliers : int
         RANSAC inliers the coarse pass needs to propose a box (5; matches are
         one to one first). A wrong box costs only a search in it: the
         full-resolution detection still needs ``min_inliers``.
-    coarse_margin : float
-        The coarse outline's box is grown by this many object sizes per side
-        (0.35; at 0.2 the box can cut the object, and the search in it may
-        accept a wrong outline 40 px off).
     """
 
     ratio: float = 0.75
     min_inliers: int = 12
-    inliers_per_px: float = 1.0 / 14.0
-    min_inliers_small: int = 6
-    ransac_reproj_px: float = 5.0
-    refine_reproj_px: float = 1.0
-    min_template_features: int = 20
     template_sides_px: tuple[int, ...] = (200, 120)
-    template_blur_px: tuple[float, ...] = (0.0, 1.5)
-    contrast_threshold: float = 0.02
     mirrored: bool = True
-    min_area_ratio: float = 0.01
-    max_area_ratio: float = 16.0
-    max_side_ratio: float = 3.0
-    max_corner_cos: float = 0.7
     upright: bool = True
     coarse_scale: float = 0.5
-    coarse_ratio: float = 0.8
     coarse_min_inliers: int = 5
-    coarse_margin: float = 0.35
 
     def __post_init__(self) -> None:
         if not 0 < self.ratio < 1:
             raise ValueError(f"ratio: expected a value in (0, 1), got {self.ratio}")
-        if min(self.min_inliers, self.min_inliers_small) < 4:
-            raise ValueError(f"min_inliers, min_inliers_small: expected at least 4 (a "
-                             f"homography), got {self.min_inliers}, {self.min_inliers_small}")
+        if self.min_inliers < 4:
+            raise ValueError(f"min_inliers: expected at least 4 (a homography), got "
+                             f"{self.min_inliers}")
         if not self.template_sides_px or min(self.template_sides_px) < 16:
             raise ValueError(f"template_sides_px: expected sizes of at least 16 px, got "
                              f"{self.template_sides_px}")
 
     def inliers_needed(self, size_px: float) -> int:
         """Fewest inliers a detection of an object ``size_px`` px in the frame needs."""
-        return int(max(self.min_inliers_small,
-                       min(self.min_inliers, round(self.inliers_per_px * size_px))))
+        return int(max(MIN_INLIERS_SMALL, min(self.min_inliers, round(INLIERS_PER_PX * size_px))))
 
 
 @dataclass(frozen=True, eq=False)
@@ -183,7 +170,7 @@ def _one_to_one(matches: list[cv2.DMatch]) -> list[cv2.DMatch]:
     return list(best.values())
 
 
-def _plausible(corners: np.ndarray, template_area: float, config: SiftConfig) -> bool:
+def _plausible(corners: np.ndarray, template_area: float, upright: bool) -> bool:
     """Whether projected template corners form a believable view of the object."""
     if not np.isfinite(corners).all():
         return False
@@ -196,20 +183,20 @@ def _plausible(corners: np.ndarray, template_area: float, config: SiftConfig) ->
     area = 0.5 * float(np.sum(corners[:, 0] * np.roll(corners[:, 1], -1)
                               - np.roll(corners[:, 0], -1) * corners[:, 1]))
     ratio = area / template_area
-    if not config.min_area_ratio <= ratio <= config.max_area_ratio:
+    if not AREA_RATIO[0] <= ratio <= AREA_RATIO[1]:
         return False
     lengths = np.hypot(edges[:, 0], edges[:, 1])
     if lengths.min() <= 0:
         return False
     opposite = np.maximum(lengths[:2], lengths[2:]) / np.minimum(lengths[:2], lengths[2:])
-    if opposite.max() > config.max_side_ratio:
+    if opposite.max() > MAX_SIDE_RATIO:
         return False
     incoming = -np.roll(edges, 1, axis=0)
     cosines = np.sum(edges * incoming, axis=1) / (lengths * np.roll(lengths, 1))
     up = corners[0] + corners[1] - corners[2] - corners[3]  # bottom to top, x2
-    if config.upright and up[1] > np.sqrt(0.5) * float(np.hypot(*up)):
+    if upright and up[1] > np.sqrt(0.5) * float(np.hypot(*up)):
         return False  # upside down: its top within 45 degrees of straight down
-    return bool(np.abs(cosines).max() <= config.max_corner_cos)
+    return bool(np.abs(cosines).max() <= MAX_CORNER_COS)
 
 
 #: Locators built by :meth:`ObjectLocator.from_image_file`, by file and config.
@@ -230,7 +217,7 @@ class ObjectLocator:
     Raises
     ------
     TooFewFeatures
-        The template has fewer than ``config.min_template_features`` keypoints.
+        The template has fewer than :data:`MIN_TEMPLATE_FEATURES` keypoints.
     ValueError
         ``template_bgr`` is not a 2D or 3-channel uint8 image.
     """
@@ -244,16 +231,16 @@ class ObjectLocator:
                              f"{template.dtype} and shape {template.shape}")
         self.config = config
         self.name = name
-        self._sift = cv2.SIFT.create(contrastThreshold=config.contrast_threshold)
+        self._sift = cv2.SIFT.create(contrastThreshold=CONTRAST_THRESHOLD)
         self._matcher = cv2.BFMatcher(cv2.NORM_L2)
         grey = _grey(template)
         h, w = template.shape[:2]
         self._grey = grey
         self._views = [self._keypoints(grey)]
         points, descriptors = self._views[0]
-        if len(points) < config.min_template_features:
+        if len(points) < MIN_TEMPLATE_FEATURES:
             raise TooFewFeatures(
-                f"{name}: expected at least {config.min_template_features} SIFT keypoints "
+                f"{name}: expected at least {MIN_TEMPLATE_FEATURES} SIFT keypoints "
                 f"in the object template, found {len(points)}"
             )
         self.template_points, self.template_descriptors = points, descriptors
@@ -263,13 +250,12 @@ class ObjectLocator:
     def _keypoints(self, grey: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The template's keypoints at every size of ``template_sides_px``, pooled:
         points (n, 2) float32 in the template's own pixels, descriptors (n, 128)."""
-        c = self.config
         points, descriptors = [], []
-        for side in sorted(set(c.template_sides_px), reverse=True):
+        for side in sorted(set(self.config.template_sides_px), reverse=True):
             scale = min(1.0, side / max(grey.shape))
             small = grey if scale == 1.0 else cv2.resize(grey, None, fx=scale, fy=scale,
                                                          interpolation=cv2.INTER_AREA)
-            for sigma in c.template_blur_px:
+            for sigma in TEMPLATE_BLUR_PX:
                 soft = cv2.GaussianBlur(small, (0, 0), sigma) if sigma > 0 else small
                 found, described = self._sift.detectAndCompute(soft, None)
                 if described is None:
@@ -370,7 +356,7 @@ class ObjectLocator:
             return None
         pairs = self._matcher.knnMatch(descriptors, found, k=2)
         good = _one_to_one([p[0] for p in pairs if len(p) == 2 and p[0].distance
-                            < c.coarse_ratio * p[1].distance])
+                            < COARSE_RATIO * p[1].distance])
         if len(good) < c.coarse_min_inliers:
             return None
         src = points[[m.queryIdx for m in good]]
@@ -379,15 +365,15 @@ class ObjectLocator:
         # homography is mostly degenerate; the box needs only place and scale.
         # The threshold is in full-frame px, where coarse keypoints are coarser.
         similarity, inlier_mask = cv2.estimateAffinePartial2D(
-            src, dst, method=cv2.RANSAC, ransacReprojThreshold=c.ransac_reproj_px / c.coarse_scale)
+            src, dst, method=cv2.RANSAC, ransacReprojThreshold=RANSAC_REPROJ_PX / c.coarse_scale)
         if similarity is None or int(inlier_mask.sum()) < c.coarse_min_inliers:
             return None
         corners = self.template_corners @ similarity[:, :2].T + similarity[:, 2]
         w, h = self.template_corners[2]
-        if not _plausible(corners, float(w * h), c):
+        if not _plausible(corners, float(w * h), c.upright):
             return None
         (x0, y0), (x1, y1) = corners.min(axis=0), corners.max(axis=0)
-        grow = c.coarse_margin * float(np.sqrt((x1 - x0) * (y1 - y0)))
+        grow = COARSE_MARGIN * float(np.sqrt((x1 - x0) * (y1 - y0)))
         x, y = int(max(x0 - grow, 0)), int(max(y0 - grow, 0))
         return (x, y, int(x1 + grow) - x + 1, int(y1 + grow) - y + 1)
 
@@ -407,12 +393,11 @@ class ObjectLocator:
         pairs = self._matcher.knnMatch(descriptors, found, k=2)
         good = [p[0] for p in pairs if len(p) == 2 and p[0].distance < self.config.ratio
                 * p[1].distance]
-        if len(good) < self.config.min_inliers_small:
+        if len(good) < MIN_INLIERS_SMALL:
             return None
         src = points[[m.queryIdx for m in good]]
         dst = np.array([keypoints[m.trainIdx].pt for m in good], np.float32) + (x0, y0)
-        homography, inlier_mask = cv2.findHomography(src, dst, cv2.RANSAC,
-                                                     self.config.ransac_reproj_px)
+        homography, inlier_mask = cv2.findHomography(src, dst, cv2.RANSAC, RANSAC_REPROJ_PX)
         if homography is None:
             return None
         # A corner with a non-positive projective depth lies beyond the horizon.
@@ -426,20 +411,19 @@ class ObjectLocator:
         needed = self.config.inliers_needed(float(np.sqrt(area)))
         if inliers < needed:
             return None
-        if self.config.refine_reproj_px > 0:
-            keep = inlier_mask.ravel().astype(bool)
-            refined, refined_mask = cv2.findHomography(src[keep], dst[keep], cv2.RANSAC,
-                                                       self.config.refine_reproj_px)
-            # A refit that keeps too few matches (a non-planar or blurred
-            # object) is less trustworthy than the first fit.
-            if refined is not None and int(refined_mask.sum()) >= needed:
-                homography = refined
+        keep = inlier_mask.ravel().astype(bool)
+        refined, refined_mask = cv2.findHomography(src[keep], dst[keep], cv2.RANSAC,
+                                                   REFINE_REPROJ_PX)
+        # A refit that keeps too few matches (a non-planar or blurred object)
+        # is less trustworthy than the first fit.
+        if refined is not None and int(refined_mask.sum()) >= needed:
+            homography = refined
         projected = cv2.perspectiveTransform(
             np.vstack([self.template_corners, self.template_center])[None], homography
         )[0]
         corners = projected[:4].astype(np.float64)
         w, h = self.template_corners[2]
-        if not _plausible(corners, float(w * h), self.config):
+        if not _plausible(corners, float(w * h), self.config.upright):
             return None
         return ObjectDetection(center=projected[4].astype(np.float64), corners=corners,
                                inliers=inliers, homography=homography)
