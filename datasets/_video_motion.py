@@ -16,6 +16,30 @@ from dataclasses import dataclass
 
 import numpy as np
 
+# The geometry and spread of the simulated movement; pixels assume a 640 x 480 frame.
+#: Subjects' durations are scaled by a factor in ``1 +/- SPEED_SPREAD``.
+SPEED_SPREAD = 0.2
+#: Per-trial relative jitter of every duration.
+TIMING_JITTER = 0.06
+#: How far pick-and-place moves the cup to the right, px.
+PLACE_SHIFT_PX = 110.0
+#: How far pick-and-lift raises the cup in the image, px.
+LIFT_PX = 85.0
+#: Bulge of the transport path above the straight line, px.
+TRANSPORT_ARC_PX = 25.0
+#: A top grasp's path passes this far above the rim before coming down, px.
+TOP_APPROACH_PX = 70.0
+#: A side grasp's final horizontal run-in, px.
+SIDE_APPROACH_PX = 70.0
+#: Largest subject-specific sideways bulge of reach and withdraw, px.
+CURVE_PX = 35.0
+#: Per-trial standard deviation of positions, px.
+JITTER_PX = 6.0
+#: How far a side grasp turns the hand towards horizontal, rad.
+SIDE_ROTATION_RAD = 0.9
+#: Finger opening while holding the cup, 0 closed - 1 open.
+GRIP_OPENING = 0.5
+
 
 @dataclass(frozen=True)
 class MotionConfig:
@@ -26,28 +50,6 @@ class MotionConfig:
     still_s, reach_s, load_s, transport_s, lift_s, hold_s, release_s, withdraw_s : float
         Nominal phase durations, s (0.3, 1.1, 0.25, 0.9, 0.6, 0.25, 0.25, 0.9);
         ``lift_s`` is each of the way up and the way down.
-    speed_spread : float
-        Subjects' durations are scaled by a factor in ``1 +/- speed_spread`` (0.2).
-    timing_jitter : float
-        Per-trial relative jitter of every duration (0.06).
-    place_shift_px : float
-        How far pick-and-place moves the cup to the right, px (110).
-    lift_px : float
-        How far pick-and-lift raises the cup in the image, px (85).
-    transport_arc_px : float
-        Bulge of the transport path above the straight line, px (25).
-    top_approach_px : float
-        A top grasp's path passes this far above the rim before coming down, px (70).
-    side_approach_px : float
-        A side grasp's final horizontal run-in, px (70).
-    curve_px : float
-        Largest subject-specific sideways bulge of reach and withdraw, px (35).
-    jitter_px : float
-        Per-trial standard deviation of positions, px (6).
-    side_rotation_rad : float
-        How far a side grasp turns the hand towards horizontal, rad (0.9).
-    grip_opening : float
-        Finger opening while holding the cup, 0 closed - 1 open (0.5).
     """
 
     still_s: float = 0.3
@@ -58,17 +60,6 @@ class MotionConfig:
     hold_s: float = 0.25
     release_s: float = 0.25
     withdraw_s: float = 0.9
-    speed_spread: float = 0.2
-    timing_jitter: float = 0.06
-    place_shift_px: float = 110.0
-    lift_px: float = 85.0
-    transport_arc_px: float = 25.0
-    top_approach_px: float = 70.0
-    side_approach_px: float = 70.0
-    curve_px: float = 35.0
-    jitter_px: float = 6.0
-    side_rotation_rad: float = 0.9
-    grip_opening: float = 0.5
 
 
 @dataclass(frozen=True)
@@ -226,18 +217,18 @@ def plan_motion(task: str, grasp: str, subject_index: int, trial: int, seed: int
     rng = np.random.default_rng([seed, subject_index, trial, int(task == "pick-and-lift"),
                                  int(grasp == "side"), 202])
     w, h, size = stage.width, stage.height, stage.hand_size_px
-    speed = 1.0 + person.uniform(-m.speed_spread, m.speed_spread)
-    curve = person.uniform(0.3, 1.0) * m.curve_px * person.choice([-1.0, 1.0])
-    rest = _rest(person, stage) + rng.normal(0, m.jitter_px, 2)
+    speed = 1.0 + person.uniform(-SPEED_SPREAD, SPEED_SPREAD)
+    curve = person.uniform(0.3, 1.0) * CURVE_PX * person.choice([-1.0, 1.0])
+    rest = _rest(person, stage) + rng.normal(0, JITTER_PX, 2)
     cup = _cup_home(stage) + person.uniform(-0.03, 0.03, 2) * (w, h) \
-        + rng.normal(0, m.jitter_px, 2)
+        + rng.normal(0, JITTER_PX, 2)
     scale = stage.object_scale
     # the grasp targets in the object's picture, as fractions of its size (the
     # cup photograph: its rim at (125, 100), its body's left edge at x = 20 of 260 x 300)
     width_px, height_px = (float(v) for v in stage.object_px)
 
     def frames(seconds: float) -> int:
-        jitter = 1.0 + rng.uniform(-m.timing_jitter, m.timing_jitter)
+        jitter = 1.0 + rng.uniform(-TIMING_JITTER, TIMING_JITTER)
         return max(2, int(round(seconds * speed * jitter * stage.fps)))
 
     def bulge(a: np.ndarray, b: np.ndarray, amount: float) -> np.ndarray:
@@ -248,40 +239,40 @@ def plan_motion(task: str, grasp: str, subject_index: int, trial: int, seed: int
         # Palm on the rim (or the top of a box)
         target = cup + np.array([-5.0 / 260 * width_px, -50.0 / 300 * height_px]) * scale
         c1 = rest + 0.2 * (target - rest) + np.array([0.0, -0.4 * abs(target[1] - rest[1])])
-        c2 = target + np.array([0.0, -m.top_approach_px])
-        leave = target + np.array([0.0, -1.5 * m.top_approach_px])
+        c2 = target + np.array([0.0, -TOP_APPROACH_PX])
+        leave = target + np.array([0.0, -1.5 * TOP_APPROACH_PX])
     else:
         # Palm against the left of the cup body (or box), at its height.
         target = cup + np.array([-110.0 / 260 * width_px * scale - 0.6 * size,
                                  10.0 / 300 * height_px * scale])
-        c1 = rest + np.array([-0.5 * m.side_approach_px, -0.6 * abs(target[1] - rest[1])])
-        c2 = target + np.array([-m.side_approach_px, 0.0])
-        leave = target + np.array([-1.5 * m.side_approach_px, 0.0])
-    c1 = c1 + bulge(rest, target, curve) + rng.normal(0, m.jitter_px, 2)
+        c1 = rest + np.array([-0.5 * SIDE_APPROACH_PX, -0.6 * abs(target[1] - rest[1])])
+        c2 = target + np.array([-SIDE_APPROACH_PX, 0.0])
+        leave = target + np.array([-1.5 * SIDE_APPROACH_PX, 0.0])
+    c1 = c1 + bulge(rest, target, curve) + rng.normal(0, JITTER_PX, 2)
     segments = [np.tile(rest, (frames(m.still_s), 1)),
                 _bezier(np.array([rest, c1, c2, target]), frames(m.reach_s))]
     grasp_frame = sum(len(s) for s in segments)
     segments.append(np.tile(target, (frames(m.load_s), 1)))
     if task == "pick-and-place":
-        shift = m.place_shift_px * (1.0 + rng.uniform(-0.1, 0.1))
-        end = target + np.array([shift, rng.normal(0, m.jitter_px)])
-        arc = np.array([0.0, -m.transport_arc_px])
+        shift = PLACE_SHIFT_PX * (1.0 + rng.uniform(-0.1, 0.1))
+        end = target + np.array([shift, rng.normal(0, JITTER_PX)])
+        arc = np.array([0.0, -TRANSPORT_ARC_PX])
         segments.append(_bezier(np.array([target, target + (end - target) / 3 + arc,
                                           end - (end - target) / 3 + arc, end]),
                                 frames(m.transport_s)))
     else:
-        sway = rng.normal(0, m.jitter_px, 2) * (1.0, 0.3)
-        top = target + np.array([sway[0], -m.lift_px + sway[1]])
-        up = np.array([0.0, m.lift_px / 3])
+        sway = rng.normal(0, JITTER_PX, 2) * (1.0, 0.3)
+        top = target + np.array([sway[0], -LIFT_PX + sway[1]])
+        up = np.array([0.0, LIFT_PX / 3])
         segments.append(_bezier(np.array([target, target - up, top + up, top]),
                                 frames(m.lift_s)))
         segments.append(np.tile(top, (frames(m.hold_s), 1)))
-        end = target + np.array([rng.normal(0, m.jitter_px / 2), 0.0])
+        end = target + np.array([rng.normal(0, JITTER_PX / 2), 0.0])
         segments.append(_bezier(np.array([top, top + up, end - up, end]), frames(m.lift_s)))
         leave = leave + (end - target)
     segments.append(np.tile(end, (frames(m.release_s), 1)))
     release_frame = sum(len(s) for s in segments)
-    home = rest + rng.normal(0, m.jitter_px, 2)
+    home = rest + rng.normal(0, JITTER_PX, 2)
     if task == "pick-and-place":
         leave = leave + (end - target)
     c2_back = home + np.array([0.0, -0.3 * abs(end[1] - home[1])]) + bulge(end, home, -curve)
@@ -301,9 +292,9 @@ def plan_motion(task: str, grasp: str, subject_index: int, trial: int, seed: int
     back_len = len(segments[-2])
     ramp_out = np.clip(1.0 - np.arange(back_len) / back_len * 2.0, 0.0, 1.0)
     posture[release_frame:release_frame + back_len] = _min_jerk(ramp_out)
-    turn = m.side_rotation_rad if grasp == "side" else 0.0
+    turn = SIDE_ROTATION_RAD if grasp == "side" else 0.0
     angle = _arm_angle(hand_xy, elbow) + turn * posture
-    opening = 1.0 - (1.0 - m.grip_opening) * posture
+    opening = 1.0 - (1.0 - GRIP_OPENING) * posture
 
     cup_xy = np.tile(cup, (n, 1))
     held = slice(grasp_frame, release_frame)
