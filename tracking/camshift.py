@@ -24,7 +24,7 @@ bare algorithm this tracker:
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Protocol
 
 import cv2
@@ -32,8 +32,9 @@ import numpy as np
 
 from perception.constraints import Box, HandLimits, KinematicConstraints
 from tracking.forearm import (
+    EDGE_SKIN_THRESHOLD,
+    LONG_WINDOW,
     Candidate,
-    ForearmConfig,
     box_center,
     centered,
     continues_beyond,
@@ -97,8 +98,10 @@ class CamshiftConfig:
         After this many lost frames the whole frame is searched.
     exclude_margin_px : int
         Excluded boxes are grown by this on every side before zeroing, px.
-    forearm : ForearmConfig
-        How the hand is cut from a bare forearm.
+    blob_step_px : int
+        The hand is cut from a bare forearm's blob by its axis and free end,
+        found from every ``blob_step_px``-th pixel in x and y (2: 4x cheaper
+        than every pixel, the centre moves < 1 px).
     """
 
     iterations: int = 10
@@ -112,7 +115,7 @@ class CamshiftConfig:
     recovery_growth: float = 0.75
     max_bridge_frames: int = 15
     exclude_margin_px: int = 6
-    forearm: ForearmConfig = field(default_factory=ForearmConfig)
+    blob_step_px: int = 2
 
     def scaled(self, factor: float) -> CamshiftConfig:
         """The same tracker for maps ``factor`` times the frame's resolution.
@@ -131,8 +134,7 @@ class CamshiftConfig:
             min_size_px=max(1, round(self.min_size_px * factor)),
             min_blob_px=max(1, round(self.min_blob_px * factor * factor)),
             exclude_margin_px=max(1, round(self.exclude_margin_px * factor)),
-            forearm=replace(self.forearm,
-                            blob_step_px=max(1, round(self.forearm.blob_step_px * factor))),
+            blob_step_px=max(1, round(self.blob_step_px * factor)),
         )
 
 
@@ -328,13 +330,13 @@ class CamshiftTracker:
         too_big = max(rw, rh) > limits.max_size.max()
         # much longer than a hand: the window may run down a bare forearm
         # whose skin map is too speckled for the edge test
-        long = max(w, h) > c.forearm.long_window * limits.mean_size.max()
-        if too_big or long or continues_beyond(prob, box, c.forearm.edge_skin_threshold):
+        long = max(w, h) > LONG_WINDOW * limits.mean_size.max()
+        if too_big or long or continues_beyond(prob, box, EDGE_SKIN_THRESHOLD):
             # the blob goes on past the window (a bare forearm) or is wider than
             # a hand: find the hand at the blob's free end, else around the palm
             frame_size = (prob.shape[1], prob.shape[0])
             around = centered(box_center(window), 3 * limits.mean_size, frame_size)
-            found = distal_end(prob, union(box, around), limits, c.forearm, c.skin_threshold,
+            found = distal_end(prob, union(box, around), limits, c.blob_step_px, c.skin_threshold,
                                c.min_blob_px, window=box)
             if found is not None:
                 return found
@@ -377,7 +379,7 @@ class CamshiftTracker:
                 continue  # a speck, smaller than a hand could be
             box = (bx + x, by + y, bw, bh)
             if bw > limits.max_size[0] or bh > limits.max_size[1]:
-                found = distal_end(prob, box, limits, c.forearm, c.skin_threshold,
+                found = distal_end(prob, box, limits, c.blob_step_px, c.skin_threshold,
                                    c.min_blob_px)
                 if found is None:
                     found = palm_center(prob, box, limits, c.skin_threshold, c.min_blob_px)

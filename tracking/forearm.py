@@ -23,41 +23,25 @@ _CLOSE_3 = np.ones((3, 3), np.uint8)
 _CLOSE_5 = np.ones((5, 5), np.uint8)
 
 
-@dataclass(frozen=True)
-class ForearmConfig:
-    """How a hand is told from the bare forearm it ends.
-
-    Attributes
-    ----------
-    tip_quantile : float
-        Quantile of the skin pixels along the blob axis taken as its end
-        (robust to stray pixels).
-    continuation_threshold : float
-        Mean map value (0-255) beyond a blob end above which the skin is
-        taken to continue there (the forearm side).
-    continuation_ratio : float
-        The forearm's end must continue this many times more than the other
-        end (where sparse fingertips may stick out) for the blob to be cut.
-    edge_skin_threshold : float
-        Mean map value along one edge of the CAMShift window from which the
-        blob is taken to go on past it (a forearm: a solid band across the
-        edge; fingers crossing it stay below).
-    blob_step_px : int
-        The blob's axis and free end are found from every ``blob_step_px``-th
-        pixel in x and y (4x cheaper at 2, the centre moves < 1 px).
-    long_window : float
-        A CAMShift window longer than this many mean hand sizes may run down
-        a bare forearm whose speckled skin map the edge test misses, and is
-        cut as one (1.4: at 1.0 a hand whose fingers the window held was cut
-        too; measured on the ``hard`` scenes of ``benchmarks.bench_track``).
-    """
-
-    tip_quantile: float = 0.98
-    continuation_threshold: float = 15.0
-    continuation_ratio: float = 2.0
-    edge_skin_threshold: float = 60.0
-    blob_step_px: int = 2
-    long_window: float = 1.4
+# How a hand is told from the bare forearm it ends.
+#: Quantile of the skin pixels along the blob axis taken as its end (robust to
+#: stray pixels).
+TIP_QUANTILE = 0.98
+#: Mean map value (0-255) beyond a blob end above which the skin is taken to
+#: continue there (the forearm side).
+CONTINUATION_THRESHOLD = 15.0
+#: The forearm's end must continue this many times more than the other end
+#: (where sparse fingertips may stick out) for the blob to be cut.
+CONTINUATION_RATIO = 2.0
+#: Mean map value along one edge of the CAMShift window from which the blob is
+#: taken to go on past it (a forearm: a solid band across the edge; fingers
+#: crossing it stay below).
+EDGE_SKIN_THRESHOLD = 60.0
+#: A CAMShift window longer than this many mean hand sizes may run down a bare
+#: forearm whose speckled skin map the edge test misses, and is cut as one (at
+#: 1.0 a hand whose fingers the window held was cut too; measured on the
+#: ``hard`` scenes of ``benchmarks.bench_track``).
+LONG_WINDOW = 1.4
 
 
 @dataclass(frozen=True, eq=False)
@@ -98,7 +82,7 @@ def continues_beyond(prob: np.ndarray, box: Box, threshold: float) -> bool:
         The CAMShift window.
     threshold : float
         Mean map value (0-255) along one border line from which the skin
-        counts as going on past it (``CamshiftConfig.edge_skin_threshold``).
+        counts as going on past it (:data:`EDGE_SKIN_THRESHOLD`).
     """
     x, y, w, h = box
     height, width = prob.shape
@@ -116,7 +100,7 @@ def continues_beyond(prob: np.ndarray, box: Box, threshold: float) -> bool:
 
 
 def distal_end(
-    prob: np.ndarray, region: Box, limits: HandLimits, config: ForearmConfig,
+    prob: np.ndarray, region: Box, limits: HandLimits, blob_step_px: int,
     skin_threshold: int, min_blob_px: int, window: Box | None = None,
 ) -> Candidate | None:
     """The hand at the free end of an elongated skin blob (hand + bare forearm).
@@ -133,7 +117,9 @@ def distal_end(
         Where the blob lies.
     limits : HandLimits
         Hand sizes; the mean size's long side is the hand length kept.
-    config : ForearmConfig
+    blob_step_px : int
+        The blob's axis and free end are found from every ``blob_step_px``-th
+        pixel in x and y.
     skin_threshold : int
         Map value (0-255) from which a pixel counts as skin.
     min_blob_px : int
@@ -148,9 +134,8 @@ def distal_end(
         None when the blob is too small, or neither end continues, or both
         alike (not an arm).
     """
-    c = config
     x, y, w, h = region
-    step = c.blob_step_px
+    step = blob_step_px
     # the blob's weights: the map where it counts as skin, 0 elsewhere
     patch = prob[y : y + h : step, x : x + w : step]
     skin = cv2.threshold(patch, skin_threshold - 1, 0, cv2.THRESH_TOZERO)[1]
@@ -190,7 +175,7 @@ def distal_end(
     xs, ys = found[:, 0, 0], found[:, 0, 1]
     along = ((xs - mx) * (step * axis[0])) + ((ys - my) * (step * axis[1]))
     n = len(along)
-    k = min(n - 1, int(c.tip_quantile * (n - 1)))
+    k = min(n - 1, int(TIP_QUANTILE * (n - 1)))
     ordered = np.partition(along, (n - 1 - k, k))
     low, high = float(ordered[n - 1 - k]), float(ordered[k])
     height, width = prob.shape
@@ -211,9 +196,9 @@ def distal_end(
 
     at_low, at_high = continuation(low, -1.0), continuation(high, 1.0)
     # the forearm continues solidly past its end; fingers end in sparse skin
-    if max(at_low, at_high) < c.continuation_threshold:
+    if max(at_low, at_high) < CONTINUATION_THRESHOLD:
         return None
-    if max(at_low, at_high) < c.continuation_ratio * min(at_low, at_high):
+    if max(at_low, at_high) < CONTINUATION_RATIO * min(at_low, at_high):
         return None
     low_is_arm = at_low > at_high
     keep = along >= high - hand_length if low_is_arm else along <= low + hand_length

@@ -156,7 +156,7 @@ def test_rejects_float_map() -> None:
 def test_scaled_config_scales_lengths_and_areas() -> None:
     half = CamshiftConfig().scaled(0.5)
     assert (half.max_jump_px, half.eps, half.min_size_px) == (30.0, 0.5, 3)
-    assert (half.min_blob_px, half.exclude_margin_px, half.forearm.blob_step_px) == (10, 3, 1)
+    assert (half.min_blob_px, half.exclude_margin_px, half.blob_step_px) == (10, 3, 1)
     assert half.skin_threshold == CamshiftConfig().skin_threshold  # map values stay
     with pytest.raises(ValueError, match="factor: expected a value in"):
         CamshiftConfig().scaled(0.0)
@@ -193,7 +193,7 @@ def test_a_blob_two_pixels_wide_is_found_where_it_is() -> None:
 def test_the_distal_cut_keeps_to_the_blob_under_the_window() -> None:
     # the hand on a bare forearm, and beside it the edges of a resting box
     # that were not suppressed: they must not tilt the arm's axis
-    from tracking.forearm import ForearmConfig, distal_end
+    from tracking.forearm import distal_end
 
     hand = np.array([330.0, 200.0])
 
@@ -207,6 +207,6 @@ def test_the_distal_cut_keeps_to_the_blob_under_the_window() -> None:
     limits = KinematicConstraints.default().hand_limits(FACE, SIZE)
     window = (300, 160, 60, 90)
     region = (240, 100, 220, 260)
-    found = distal_end(prob, region, limits, ForearmConfig(), 64, 40, window=window)
+    found = distal_end(prob, region, limits, 2, 64, 40, window=window)
     assert found is not None
     assert np.hypot(*(found.center - hand)) < 15, found.center
