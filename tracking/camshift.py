@@ -59,22 +59,32 @@ class Predictor(Protocol):
     def update(self, z: np.ndarray | None) -> None: ...
 
 
+#: CAMShift termination: at most this many mean-shift iterations.
+ITERATIONS = 10
+#: Lost when M00 / (255 * window area) is below this: the window holds almost
+#: no skin probability.
+MIN_M00_FRACTION = 0.05
+#: The back-projected region around the search window, in hand sizes per side
+#: (CAMShift may grow the window into it).
+SEARCH_MARGIN = 1.0
+#: Each lost frame widens the recovery window by this many hand sizes per side.
+RECOVERY_GROWTH = 0.75
+#: After this many lost frames the whole frame is searched.
+MAX_BRIDGE_FRAMES = 15
+
+
 @dataclass(frozen=True)
 class CamshiftConfig:
     """Parameters of :class:`CamshiftTracker`.
 
     Attributes
     ----------
-    iterations : int
-        CAMShift termination: at most this many mean-shift iterations.
     eps : float
-        CAMShift termination: stop when the window moves less than this, px.
-    min_m00_fraction : float
-        Lost when M00 / (255 * window area) is below this: the window holds
-        almost no skin probability.
+        CAMShift termination: stop when the window moves less than this, px
+        (or after :data:`ITERATIONS` mean-shift iterations).
     max_jump_px : float
         Lost when the new centre is further than this from the forecast, px
-        (widened by ``recovery_growth`` per lost frame during recovery). 60 px
+        (widened by :data:`RECOVERY_GROWTH` per lost frame during recovery). 60 px
         at 640 x 480 and 30 fps: about twice the largest error of the Holt
         forecast (0.7, 0.3) of the true hand centre in 12 simulated videos
         (seed 3: 1,570 frames, median 3 px, 99th percentile 19 px, largest
@@ -89,13 +99,6 @@ class CamshiftConfig:
         Map value (0-255) from which a pixel counts as skin for blob analysis.
     min_blob_px : int
         Smallest skin blob (pixels) that can be a hand.
-    search_margin : float
-        The back-projected region around the search window, in hand sizes per
-        side (CAMShift may grow the window into it).
-    recovery_growth : float
-        Each lost frame widens the recovery window by this many hand sizes per side.
-    max_bridge_frames : int
-        After this many lost frames the whole frame is searched.
     exclude_margin_px : int
         Excluded boxes are grown by this on every side before zeroing, px.
     blob_step_px : int
@@ -104,16 +107,11 @@ class CamshiftConfig:
         than every pixel, the centre moves < 1 px).
     """
 
-    iterations: int = 10
     eps: float = 1.0
-    min_m00_fraction: float = 0.05
     max_jump_px: float = 60.0
     min_size_px: int = 6
     skin_threshold: int = 64
     min_blob_px: int = 40
-    search_margin: float = 1.0
-    recovery_growth: float = 0.75
-    max_bridge_frames: int = 15
     exclude_margin_px: int = 6
     blob_step_px: int = 2
 
@@ -232,9 +230,9 @@ class CamshiftTracker:
             size = np.maximum(size, np.asarray(self.window[2:], dtype=float))
         if self.window is None and self._start is None:
             return (0, 0, frame_size[0], frame_size[1])
-        if self.lost_frames >= self.config.max_bridge_frames:
+        if self.lost_frames >= MAX_BRIDGE_FRAMES:
             return (0, 0, frame_size[0], frame_size[1])
-        grow = self.config.search_margin + self.lost_frames * self.config.recovery_growth
+        grow = SEARCH_MARGIN + self.lost_frames * RECOVERY_GROWTH
         if self.window is None and self._start is not None:
             size = np.maximum(size, np.asarray(self._start[2:], dtype=float))
             grow = max(grow, 2.0)
@@ -307,8 +305,8 @@ class CamshiftTracker:
         """Loss detection: a candidate too far from the forecast or implausible is dropped."""
         if candidate is None:
             return None
-        if self.predictor.initialized and lost < self.config.max_bridge_frames:
-            reach = self.config.max_jump_px * (1.0 + lost * self.config.recovery_growth)
+        if self.predictor.initialized and lost < MAX_BRIDGE_FRAMES:
+            reach = self.config.max_jump_px * (1.0 + lost * RECOVERY_GROWTH)
             if float(np.hypot(*(candidate.center - predicted))) > reach:
                 return None
         if not self.constraints.plausible_hand(candidate.box, self.face_box, frame_size):
@@ -317,7 +315,7 @@ class CamshiftTracker:
 
     def _camshift(self, prob: np.ndarray, window: Box, limits: HandLimits) -> Candidate | None:
         c = self.config
-        criteria = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, c.iterations, c.eps)
+        criteria = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, ITERATIONS, c.eps)
         rotated, box = cv2.CamShift(prob, window, criteria)
         (cx, cy), (rw, rh), _ = rotated
         if min(rw, rh) < c.min_size_px or box[2] < c.min_size_px or box[3] < c.min_size_px:
@@ -325,7 +323,7 @@ class CamshiftTracker:
         x, y, w, h = (int(v) for v in box)
         box = (x, y, w, h)
         m00 = float(prob[y : y + h, x : x + w].sum(dtype=np.float64))
-        if m00 < c.min_m00_fraction * 255.0 * w * h:
+        if m00 < MIN_M00_FRACTION * 255.0 * w * h:
             return None
         too_big = max(rw, rh) > limits.max_size.max()
         # much longer than a hand: the window may run down a bare forearm
@@ -350,12 +348,12 @@ class CamshiftTracker:
     def _mean_shift(self, prob: np.ndarray, window: Box) -> Candidate | None:
         """Fixed-size mean shift: the local mass centre when the blob is ambiguous."""
         c = self.config
-        criteria = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, c.iterations, c.eps)
+        criteria = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, ITERATIONS, c.eps)
         _, box = cv2.meanShift(prob, window, criteria)
         x, y, w, h = (int(v) for v in box)
         patch = prob[y : y + h, x : x + w]
         moments = cv2.moments(patch)
-        if moments["m00"] < c.min_m00_fraction * 255.0 * w * h:
+        if moments["m00"] < MIN_M00_FRACTION * 255.0 * w * h:
             return None
         center = np.array([x + moments["m10"] / moments["m00"],
                            y + moments["m01"] / moments["m00"]])

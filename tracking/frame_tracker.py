@@ -20,7 +20,7 @@ from perception.constraints import Box, KinematicConstraints, clip_box
 from perception.skin import SkinConfig, SkinModel
 from tasks.grasp_event import GraspConfig, box_gap
 from tracking._object_watch import ObjectWatch
-from tracking.camshift import CamshiftConfig, CamshiftTracker, Predictor
+from tracking.camshift import MAX_BRIDGE_FRAMES, CamshiftConfig, CamshiftTracker, Predictor
 from tracking.errors import VideoError
 from tracking.hand_choice import Blob, HandChoiceConfig, HandChooser
 from tracking.holt import HoltPredictor
@@ -258,7 +258,7 @@ class FrameTracker:
         chooser, tracker = self.chooser, self.tracker
         avoid = self.watch.box if self.watch is not None and self.skin_object else None
         lost_long = tracker.window is None or \
-            tracker.lost_frames >= self.camshift.max_bridge_frames
+            tracker.lost_frames >= MAX_BRIDGE_FRAMES
         blob = chooser.first(avoid) if lost_long else chooser.choose(self.hand_box, avoid)
         if blob is not None:
             self.start_box = chooser.start_window(blob)
