@@ -23,6 +23,24 @@ import numpy as np
 
 from datasets.session import CameraStream, Event, Phase
 
+#: The gap between hand window and object box counts as closed up to this many
+#: hand sizes (square root of the window's area): a tolerance for the skin
+#: window, which misses the shaded rim of the hand.
+GAP_HAND_SIZES = 0.15
+#: Frames over which the hand's speed is measured (130 ms at 30 fps).
+SPEED_FRAMES = 4
+#: The object has started to move when its centre is this many object sizes
+#: from where it stood at first sight (8 px for a 100 px mug: above the 1-2 px
+#: of following it with a template).
+OBJECT_MOVED_SIZES = 0.08
+#: The hand *arrives*: its centre (averaged over :data:`SPEED_FRAMES` frames,
+#: so that a window flickering between two blobs does not count as a move) is
+#: at least this many hand sizes from where it was first seen. A hand resting
+#: beside a small object before it moves has its window touching the object's
+#: box and is slow, yet it has not reached anything (a reach of 640 x 480
+#: webcam scenes spans 2-4 hand sizes).
+REACH_HAND_SIZES = 1.0
+
 
 @dataclass(frozen=True)
 class GraspConfig:
@@ -30,35 +48,13 @@ class GraspConfig:
 
     Attributes
     ----------
-    gap_hand_sizes : float, default 0.15
-        The gap between hand window and object box counts as closed up to
-        this many hand sizes (square root of the window's area): a tolerance
-        for the skin window, which misses the shaded rim of the hand.
     max_speed_hand_sizes : float, default 0.03
-        The hand has slowed when its speed over ``speed_frames`` frames is
+        The hand has slowed when its speed over :data:`SPEED_FRAMES` frames is
         below this many hand sizes per frame (2 px/frame for a 70 px hand:
         a 640 x 480 webcam at 30 fps sees a reaching hand move 5-15).
-    speed_frames : int, default 4
-        Frames over which the speed is measured (130 ms at 30 fps).
-    object_moved_sizes : float, default 0.08
-        The object has started to move when its centre is this many object
-        sizes from where it stood at first sight (8 px for a 100 px mug:
-        above the 1-2 px of following it with a template).
-    reach_hand_sizes : float, default 1.0
-        The hand *arrives*: its centre (averaged over ``speed_frames``
-        frames, so that a window flickering between two blobs does not count
-        as a move) is at least this many hand sizes from where it was first
-        seen. A hand resting beside a small object before it moves has its
-        window touching the object's box and is slow, yet it has not
-        reached anything (a reach of 640 x 480 webcam scenes spans 2-4 hand
-        sizes).
     """
 
-    gap_hand_sizes: float = 0.15
     max_speed_hand_sizes: float = 0.03
-    speed_frames: int = 4
-    object_moved_sizes: float = 0.08
-    reach_hand_sizes: float = 1.0
 
 
 def outline_size(corners: np.ndarray) -> np.ndarray:
@@ -149,9 +145,9 @@ def grasp_frame(
         return None
     hand_size = np.sqrt(np.abs(box[:, 2] * box[:, 3]))
     with np.errstate(invalid="ignore"):
-        closed = box_gap(box, corners) <= config.gap_hand_sizes * hand_size
-        slow = _speed(center, config.speed_frames) <= config.max_speed_hand_sizes * hand_size
-    closed &= _reached(center, hand_size, config.speed_frames, config.reach_hand_sizes)
+        closed = box_gap(box, corners) <= GAP_HAND_SIZES * hand_size
+        slow = _speed(center, SPEED_FRAMES) <= config.max_speed_hand_sizes * hand_size
+    closed &= _reached(center, hand_size, SPEED_FRAMES, REACH_HAND_SIZES)
     arrived = np.flatnonzero(closed & slow)
     first = int(arrived[0]) if arrived.size else None
     # the object starting to move: its centre leaves where it was first seen
@@ -164,7 +160,7 @@ def grasp_frame(
     size = float(np.median(outline_size(corners[seen])))
     with np.errstate(invalid="ignore"):
         moved = np.hypot(*(object_center - object_center[seen[0]]).T) \
-            > config.object_moved_sizes * size
+            > OBJECT_MOVED_SIZES * size
     onsets = np.flatnonzero(moved)
     if onsets.size == 0 or (first is not None and first <= onsets[0]):
         return first
