@@ -63,6 +63,14 @@ TASKS = ("pick-and-place", "pick-and-lift")
 GRASPS = ("top", "side")
 #: File name of the SIFT template written beside a video dataset.
 OBJECT_TEMPLATE = "object.png"
+#: Amplitude of the slow global gain change of every video, fraction of brightness.
+LIGHTING_DRIFT = 0.08
+#: Period of that drift, s.
+LIGHTING_PERIOD_S = 4.0
+#: Camera shake: each frame is translated by up to this many px in x and y.
+SHAKE_PX = 1.0
+#: Fraction of the forearm that is bare skin in ``bare-forearm``.
+BARE_FRACTION = 0.7
 _TRUTH_FORMAT = "prehension.video-truth"
 _TRUTH_VERSION = 1
 
@@ -79,16 +87,10 @@ class VideoConfig:
         Frame rate, Hz (30).
     variant : str
         One of :data:`VARIANTS` (``"plain"``).
-    lighting_drift : float
-        Amplitude of the slow global gain change, fraction of brightness (0.08).
-    lighting_period_s : float
-        Period of that drift, s (4.0).
     noise_sigma : float
         Standard deviation of additive Gaussian sensor noise, grey levels (2.5).
     jpeg_quality : int
         Quality of the JPEG encode/decode applied to every frame, 1-100 (80).
-    shake_px : float
-        Camera shake: each frame is translated by up to this many px in x and y (1.0).
     codec : str
         FourCC of the written video (``"mp4v"``).
     object_scale : float
@@ -103,8 +105,6 @@ class VideoConfig:
         Width of the forearm, px (44).
     sleeve_bgr : tuple of int
         Sleeve colour, BGR - a blue far from skin hue ((130, 70, 40)).
-    bare_fraction : float
-        Fraction of the forearm that is bare skin in ``bare-forearm`` (0.7).
     motion : MotionConfig
         Timing and geometry of the movement.
     distractors : tuple of str or None
@@ -147,11 +147,8 @@ class VideoConfig:
     height: int = 480
     fps: float = 30.0
     variant: str = "plain"
-    lighting_drift: float = 0.08
-    lighting_period_s: float = 4.0
     noise_sigma: float = 2.5
     jpeg_quality: int = 80
-    shake_px: float = 1.0
     codec: str = "mp4v"
     object_scale: float = 0.5
     head_scale: float = 0.62
@@ -159,7 +156,6 @@ class VideoConfig:
     hand_size_px: float = 36.0
     arm_width_px: int = 44
     sleeve_bgr: tuple[int, int, int] = (130, 70, 40)
-    bare_fraction: float = 0.7
     motion: MotionConfig = field(default_factory=MotionConfig)
     distractors: tuple[str, ...] | None = None
     second_hand_place: str = "beside"
@@ -518,10 +514,10 @@ def render_video(path: str | os.PathLike[str], motion: VideoMotion | np.ndarray,
     half_patch = np.array([cup.shape[1], cup.shape[0]]) / 2.0
     n, h, w = motion.frames, config.height, config.width
     noise = np.round(rng.normal(0.0, config.noise_sigma, (4, h + 16, w + 16, 3))).astype(np.int16)
-    shake = rng.uniform(-config.shake_px, config.shake_px, (n, 2))
+    shake = rng.uniform(-SHAKE_PX, SHAKE_PX, (n, 2))
     t = np.arange(n) / config.fps
-    gain = 1.0 + config.lighting_drift * np.sin(2 * np.pi * t / config.lighting_period_s
-                                                + rng.uniform(0, 2 * np.pi))
+    gain = 1.0 + LIGHTING_DRIFT * np.sin(2 * np.pi * t / LIGHTING_PERIOD_S
+                                         + rng.uniform(0, 2 * np.pi))
     if config.exposure_change and motion.grasp_frame > 0:
         # auto-exposure follows the arm coming in: a smooth step over the reach
         u = np.clip(np.arange(n) / max(motion.grasp_frame, 1), 0.0, 1.0)
@@ -554,7 +550,7 @@ def render_video(path: str | os.PathLike[str], motion: VideoMotion | np.ndarray,
             along = np.array([np.cos(pose.angle), np.sin(pose.angle)])
             wrist = motion.hand_xy[i] - along * config.hand_size_px * 0.9
             scene.draw_arm(frame, wrist, motion.elbow_xy, config.arm_width_px, config.sleeve_bgr,
-                           bare, config.bare_fraction)
+                           bare, BARE_FRACTION)
             mask = scene.hand_mask((h, w), pose, config.hand_size_px)
             scene.paint_skin(frame, mask, texture, config.hand_size_px * 0.4)
             dx, dy = shake[i]
