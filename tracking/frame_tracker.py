@@ -25,6 +25,14 @@ from tracking.errors import VideoError
 from tracking.hand_choice import Blob, HandChoiceConfig, HandChooser
 from tracking.holt import HoltPredictor
 
+#: The object is skin-coloured when this fraction of its box is skin; then the
+#: skin map is zeroed where the frame still shows the object as it looked at its
+#: detection (a hand in front of it stays).
+SKIN_OBJECT_FRACTION = 0.2
+#: The excluded face box is grown by this fraction of its size on each side and
+#: by twice that downwards (neck).
+FACE_GROW = 0.25
+
 
 @dataclass(frozen=True)
 class TrackConfig:
@@ -37,19 +45,6 @@ class TrackConfig:
         of :mod:`tracking.kalman`).
     grasp : GraspConfig
         The grasp rule (:func:`tasks.grasp_event.grasp_frame`).
-    skin_object_fraction : float
-        The object is skin-coloured when this fraction of its box is skin; then
-        the skin map is zeroed where the frame still shows the object as it
-        looked at its detection (a hand in front of it stays).
-    face_grow : float
-        The excluded face box is grown by this fraction of its size on each side
-        and by twice that downwards (neck).
-    face_frames : int
-        Frames read at the start to find the face (skin model and exclusion).
-    skin_coverage : float
-        The map value from which a pixel counts as skin is derived from the
-        model: the hue bins holding this share of the learned skin are skin
-        (:meth:`perception.skin.SkinModel.threshold`; 0.9).
     work_scale : float
         Skin back-projection and CAMShift run on the search region reduced to
         this fraction of the frame's resolution (``1 / work_scale`` a whole
@@ -61,21 +56,19 @@ class TrackConfig:
     hand_choice : HandChoiceConfig
         Telling the acting hand from resting skin, ``--hand``.
     skin : SkinConfig
-        Used when the skin model is learned from the video's faces.
+        Used when the skin model is learned from the video's faces (its
+        ``face_frames`` first frames are read to find the face).
     against_background : bool
         Set the skin model against the first frame's colours outside the
         face (:meth:`perception.skin.SkinModel.against_background`): the map
         follows the likelihood ratio of skin to scene, 128 (the ratio 2) the
         threshold. False keeps 002's hue
-        histogram with ``skin_coverage``'s threshold.
+        histogram, skin from :meth:`perception.skin.SkinModel.threshold` (the
+        hue bins holding 0.9 of the learned skin).
     """
 
     predictor: str = "holt"
     grasp: GraspConfig = field(default_factory=GraspConfig)
-    skin_object_fraction: float = 0.2
-    face_grow: float = 0.25
-    face_frames: int = 10
-    skin_coverage: float = 0.9
     work_scale: float = 0.5
     camshift: CamshiftConfig = field(default_factory=CamshiftConfig)
     hand_choice: HandChoiceConfig = field(default_factory=HandChoiceConfig)
@@ -206,7 +199,7 @@ class FrameTracker:
                  frame_size: tuple[int, int], video_fps: float, source: str,
                  watch: ObjectWatch | None = None,
                  background: np.ndarray | None = None) -> None:
-        face_out = None if face is None else _face_exclusion(face, config.face_grow, frame_size)
+        face_out = None if face is None else _face_exclusion(face, FACE_GROW, frame_size)
         if config.against_background and background is not None:
             skin = skin.against_background(background, [] if face_out is None else [face_out])
         self.config, self.skin, self.constraints = config, skin, constraints
@@ -215,7 +208,7 @@ class FrameTracker:
         self.work_size = (frame_size[0] // self.step, frame_size[1] // self.step)
         self.face = None if face is None else _to_work(face, self.step)
         self.face_out = None if face_out is None else _to_work(face_out, self.step)
-        self.skin_threshold = skin.threshold(config.skin_coverage)
+        self.skin_threshold = skin.threshold()
         self.camshift = replace(config.camshift.scaled(config.work_scale),
                                 skin_threshold=self.skin_threshold)
         self.prob = np.zeros((self.work_size[1], self.work_size[0]), np.uint8)
@@ -312,7 +305,7 @@ class FrameTracker:
             if object_box is not None and self.skin_object is None:
                 self.skin_object = _is_skin_coloured(frame, object_box, self.skin,
                                                      self.skin_threshold,
-                                                     config.skin_object_fraction)
+                                                     SKIN_OBJECT_FRACTION)
         if index % config.hand_choice.every_frames == 0 or self.tracker.window is None:
             zero = watch.zero_object_pixels if watch is not None and obj_center is not None \
                 and self.skin_object else None

@@ -136,7 +136,7 @@ def track_video(
         total = max(int(capture.get(cv2.CAP_PROP_FRAME_COUNT)), 0)
         video_fps = float(capture.get(cv2.CAP_PROP_FPS)) or 30.0
         first: list[np.ndarray] = []
-        while len(first) < config.face_frames:
+        while len(first) < config.skin.face_frames:
             ok, frame = capture.read()
             if not ok:
                 break
