@@ -40,7 +40,7 @@ import numpy as np
 
 from datasets.session import Session
 from tasks._checks import check_hand_tracker, check_length, check_points
-from tasks.curvature import CURVATURE_3D, DEFAULT_TOLERANCE, curvature_3d
+from tasks.curvature import CURVATURE_3D, curvature_3d
 from tasks.errors import TaskError
 from tasks.kinematic_phases import estimate_up
 from tasks.preprocess import arc_length, resample_by_arc_length
@@ -64,14 +64,11 @@ class GeneralizeConfig:
         Smallest share of trials that must agree on a position's feature
         for it to be kept, in [0, 1] (0: keep every position; see the
         module docstring).
-    tolerance : float
-        "~0" tolerance of the 3D curvature (see :mod:`tasks.curvature`).
     """
 
     n_points: int = 50
     window: int = 7
     min_support: float = 0.0
-    tolerance: float = DEFAULT_TOLERANCE
 
     def __post_init__(self) -> None:
         if self.n_points < 3:
@@ -163,7 +160,7 @@ def generalize(
         Positions per trial, used when ``config`` is not given (otherwise
         ``config.n_points`` is).
     config : GeneralizeConfig, optional
-        Window, support and tolerance (defaults documented there).
+        Window and support (defaults documented there).
     center : array_like, shape (3,)
         Object position for the 3D curvature.
     vertical : array_like, shape (3,)
@@ -192,7 +189,7 @@ def generalize(
     positions = np.stack(resampled)  # (m, n_points, 3)
 
     steps = np.stack(
-        [curvature_3d(p, center, config.tolerance, vertical=vertical) for p in positions]
+        [curvature_3d(p, center, vertical=vertical) for p in positions]
     )
     features = np.concatenate([steps, steps[:, -1:]], axis=1)  # (m, n_points)
     n_classes = len(CURVATURE_3D)
