@@ -31,27 +31,26 @@ _VERSION = 1
 _SEPARATORS = re.compile(r"[\s,;]+")
 
 
+#: Fewest point pairs accepted (11 unknowns, 2 equations per pair).
+MIN_POINTS = 6
+#: Points whose thinnest extent is below this fraction of their widest are
+#: treated as coplanar (or collinear), which the DLT cannot solve.
+FLATNESS_TOLERANCE = 1e-3
+#: Starting Marquardt damping, relative to the diagonal of J'J.
+INITIAL_DAMPING = 1e-3
+
+
 @dataclass(frozen=True)
 class CalibrationConfig:
     """Parameters of :func:`fit_projection`.
 
     Attributes
     ----------
-    min_points : int
-        Fewest point pairs accepted (6: 11 unknowns, 2 equations per pair).
-    flatness_tolerance : float
-        Points whose thinnest extent is below this fraction of their widest are
-        treated as coplanar (or collinear), which the DLT cannot solve (1e-3).
     max_iterations : int
         Levenberg-Marquardt refinement steps; 0 keeps the linear DLT (50).
-    initial_damping : float
-        Starting Marquardt damping, relative to the diagonal of J'J (1e-3).
     """
 
-    min_points: int = 6
-    flatness_tolerance: float = 1e-3
     max_iterations: int = 50
-    initial_damping: float = 1e-3
 
 
 @dataclass(frozen=True, eq=False)
@@ -199,7 +198,7 @@ def _refine(p: np.ndarray, xh: np.ndarray, uv: np.ndarray,
     """
     residual = _reprojection(p, xh, uv).ravel()
     cost = float(residual @ residual)
-    damping = config.initial_damping
+    damping = INITIAL_DAMPING
     n = len(xh)
     for _ in range(config.max_iterations):
         h = xh @ p.reshape(3, 4).T
@@ -254,7 +253,7 @@ def fit_projection(points_3d: np.ndarray, points_2d: np.ndarray,
     Raises
     ------
     CalibrationError
-        Shapes disagree, fewer than ``config.min_points`` pairs, non-finite
+        Shapes disagree, fewer than :data:`MIN_POINTS` pairs, non-finite
         values, or a degenerate configuration (coincident, collinear or
         coplanar tracker points, collinear image points).
     """
@@ -275,13 +274,13 @@ def _fit_projection(points_3d: np.ndarray, points_2d: np.ndarray,
         raise CalibrationError(f"points: expected (n, 3) tracker and (n, 2) image points, "
                                f"got {xyz.shape} and {uv.shape}")
     n = len(xyz)
-    if n < config.min_points:
-        raise CalibrationError(f"points: need at least {config.min_points} point pairs, "
+    if n < MIN_POINTS:
+        raise CalibrationError(f"points: need at least {MIN_POINTS} point pairs, "
                                f"found {n}")
     if not (np.isfinite(xyz).all() and np.isfinite(uv).all()):
         raise CalibrationError("points: expected finite numbers, found NaN or infinity")
-    _check_spread(xyz, "points_3d", 3, config.flatness_tolerance)
-    _check_spread(uv, "points_2d", 2, config.flatness_tolerance)
+    _check_spread(xyz, "points_3d", 3, FLATNESS_TOLERANCE)
+    _check_spread(uv, "points_2d", 2, FLATNESS_TOLERANCE)
     t3, t2 = _normaliser(xyz), _normaliser(uv)
     xh = np.column_stack([xyz, np.ones(n)]) @ t3.T
     uvn = (np.column_stack([uv, np.ones(n)]) @ t2.T)[:, :2]
@@ -356,8 +355,7 @@ def read_pairs(path: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray]:
             raise CalibrationError(f"{file}:{number}: expected 5 numbers x y z u v, "
                                    f"found {shown!r}")
         rows.append([float(v) for v in values if v is not None])
-    minimum = CalibrationConfig().min_points
-    if len(rows) < minimum:
-        raise CalibrationError(f"{file}: need at least {minimum} point pairs, found {len(rows)}")
+    if len(rows) < MIN_POINTS:
+        raise CalibrationError(f"{file}: need at least {MIN_POINTS} point pairs, found {len(rows)}")
     table = np.array(rows, dtype=np.float64)
     return table[:, :3], table[:, 3:]
