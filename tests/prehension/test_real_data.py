@@ -21,11 +21,11 @@ from prehension.parallel import Workers
 from prehension.pipeline import classify, train
 
 #: Measured (this module's evaluation, and benchmarks/RESULTS.md "Online recognition",
-#: which gives the same figures through the CLI): 0.991 whole, 0.906 after 20 % of each
-#: file's samples, wrong answers' mean confidence at most 0.786 at every fraction and
-#: 0.802 after 0.5 s.
+#: which gives the same figures through the CLI; `prehension evaluate` on 9bf933b): 0.997
+#: whole, 0.930 after 20 % of each file's samples, wrong answers' mean confidence at most
+#: 0.791 at every fraction and 0.781 after 0.5 s.
 MIN_ACCURACY = 0.975
-MIN_EARLY_ACCURACY_AT_20 = 0.88
+MIN_EARLY_ACCURACY_AT_20 = 0.91
 MAX_WRONG_CONFIDENCE = 0.85
 
 
