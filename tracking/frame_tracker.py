@@ -256,9 +256,7 @@ class FrameTracker:
         if blob is not None:
             self.start_box = chooser.start_window(blob)
             self.tracker = self._tracker(self.start_box)
-            # a hand that rested before it moved; not one that left a thing
-            # it put down, whose frames were the hand's
-            if not lost_long and not chooser.from_halted:
+            if not lost_long:
                 self._backfill(blob)
 
     def _backfill(self, blob: Blob) -> None:

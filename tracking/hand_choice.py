@@ -175,8 +175,6 @@ class HandChooser:
         self._skin = np.zeros_like(self.moving)  # skin_map >= skin_threshold
         self._resting = np.zeros_like(self.moving)  # resting skin (see suppress)
         self._switch_count = 0
-        #: whether the last blob :meth:`choose` gave was taken from a halted one
-        self.from_halted = False
         self._previous: np.ndarray | None = None  # the last observed frame, normalised
         #: scene pixels that changed since the last observed frame
         self.changing = np.zeros_like(self.moving)
@@ -438,8 +436,7 @@ class HandChooser:
                       if b.label != tracked_label
                       or np.hypot(b.moving_center[0] - cx * s, b.moving_center[1] - cy * s)
                       > reach]
-        from_halted = not still and halted
-        if from_halted:
+        if not still and halted:
             s = self.config.scene_step
             least = self.config.mover_hand_area * self._hand_area / (s * s)
             changing = np.bincount(self.labels[self.changing & self._skin],
@@ -453,5 +450,4 @@ class HandChooser:
         if self._switch_count < self.config.switch_frames:
             return None
         self._switch_count = 0
-        self.from_halted = from_halted
         return max(others, key=lambda b: b.moving)

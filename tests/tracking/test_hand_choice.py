@@ -57,7 +57,6 @@ def test_a_resting_hand_is_left_for_the_one_that_moves() -> None:
             break
     assert taken is not None and k <= 6
     assert np.hypot(*(taken.moving_center - moving)) < 40
-    assert not choice.from_halted  # the frames before may be set where it rested
 
 
 def test_nothing_is_taken_while_the_tracked_hand_moves_too() -> None:
@@ -194,4 +193,3 @@ def test_a_box_put_down_in_the_tracked_window_is_left_when_the_hand_moves_away()
             break
     assert taken is not None and k <= 8
     assert np.hypot(*(taken.moving_center - hand)) < 40
-    assert choice.from_halted  # the frames before were the hand's: none is set back
