@@ -18,10 +18,7 @@ side):
 * skin blobs are scored: at the start the moving one, else the most
   hand-like (size near the prior's hand, not a filled rectangle); later, when
   the tracked blob stays still while another skin blob moves for a few
-  frames, that one is taken instead (:meth:`choose`). Still means either
-  not apart from the background or, since the background is not learned in
-  the window, not changing from one looked-at frame to the next (an object
-  the hand put down there); then the other blob must be changing too.
+  frames, that one is taken instead (:meth:`choose`).
 
 ``hand="left"`` or ``"right"`` keeps to the subject's left or right hand for
 scenes where both move: a camera facing the subject sees the right hand to the
@@ -175,9 +172,6 @@ class HandChooser:
         self._skin = np.zeros_like(self.moving)  # skin_map >= skin_threshold
         self._resting = np.zeros_like(self.moving)  # resting skin (see suppress)
         self._switch_count = 0
-        self._previous: np.ndarray | None = None  # the last observed frame, normalised
-        #: scene pixels that changed since the last observed frame
-        self.changing = np.zeros_like(self.moving)
         self._kernel = np.ones((3, 3), np.uint8)
         self._hand_area = float(np.prod(limits.mean_size)) * 0.6  # a hand fills ~60 % of its box
 
@@ -231,12 +225,6 @@ class HandChooser:
         moving = cv2.morphologyEx((diff > c.motion_levels).astype(np.uint8), cv2.MORPH_OPEN,
                                   self._kernel)
         self.moving = moving > 0
-        previous = small if self._previous is None else self._previous
-        self._previous = small
-        b, g, r = cv2.split(cv2.absdiff(small, previous))
-        changing = cv2.morphologyEx((cv2.max(cv2.max(b, g), r) > c.motion_levels)
-                                    .astype(np.uint8), cv2.MORPH_OPEN, self._kernel)
-        self.changing = changing > 0
         keep = None
         if window is not None:
             x, y, w, h = window
@@ -406,7 +394,7 @@ class HandChooser:
         while the tracked window's skin held still (or the hand was lost:
         ``tracked`` None). ``avoid`` as in :meth:`first`.
         """
-        still = halted = True
+        still = True
         others = self._movers(avoid)
         if tracked is not None:
             window = self._window(tracked)
@@ -418,13 +406,8 @@ class HandChooser:
             counts = np.bincount(labels.ravel(), minlength=2)
             counts[0] = 0
             own = labels == int(np.argmax(counts)) if counts.any() else labels > 0
-            area = self.config.still_fraction * max(int(own.sum()), 1)
-            still = int((self.moving[y : y + h, x : x + w] & own).sum()) <= area
-            # the background is not learned in the window, so a thing that came
-            # there and stopped (the object put down) stays foreground: it is
-            # still too when it does not change from one observed frame to the
-            # next, and then what is taken must be in motion now
-            halted = int((self.changing[y : y + h, x : x + w] & own).sum()) <= area
+            moving = self.moving[y : y + h, x : x + w] & own
+            still = moving.sum() <= self.config.still_fraction * max(int(own.sum()), 1)
             # what moves must be another blob, or far in this one: a bare
             # forearm may join a resting box into one blob, whose moving skin
             # is still far from the box
@@ -436,13 +419,6 @@ class HandChooser:
                       if b.label != tracked_label
                       or np.hypot(b.moving_center[0] - cx * s, b.moving_center[1] - cy * s)
                       > reach]
-        if not still and halted:
-            s = self.config.scene_step
-            least = self.config.mover_hand_area * self._hand_area / (s * s)
-            changing = np.bincount(self.labels[self.changing & self._skin],
-                                   minlength=self._label_count)
-            others = [b for b in others if changing[b.label] >= least]
-            still = True
         if not (still and others):
             self._switch_count = 0
             return None

@@ -174,22 +174,3 @@ def test_a_skin_coloured_object_zeroed_in_the_scene_map_is_not_one_blob_with_the
     split.observe(frame, None, zero)
     taken = split.first(avoid=box)
     assert taken is not None and np.hypot(*(taken.center - (400.0, 360.0))) < 15
-
-
-def test_a_box_put_down_in_the_tracked_window_is_left_when_the_hand_moves_away() -> None:
-    # the window stayed on a skin box the hand carried and put down: the
-    # background is not learned in the window, so the box stays foreground
-    # there; it no longer changes, while the hand withdraws
-    choice = chooser()
-    choice.observe(scene([(120.0, 400.0)]), None)
-    put = (420, 300)
-    tracked = (put[0] - 10, put[1] - 10, 90, 65)
-    taken = None
-    for k in range(1, 15):
-        hand = (400.0 - 14 * k, 390.0 + 2 * k)
-        choice.observe(scene([(120.0, 400.0), hand], box=put), tracked)
-        taken = choice.choose(tracked) or taken
-        if taken is not None:
-            break
-    assert taken is not None and k <= 8
-    assert np.hypot(*(taken.moving_center - hand)) < 40
