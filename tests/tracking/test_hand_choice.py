@@ -69,6 +69,30 @@ def test_nothing_is_taken_while_the_tracked_hand_moves_too() -> None:
         assert choice.choose(tracked) is None
 
 
+def test_the_tracked_hand_is_kept_while_it_pauses_at_the_object_and_the_other_moves() -> None:
+    # Every grasp has a pause (load, hold); a second hand or a bare forearm moving
+    # meanwhile must not take the window (a change that counted the paused hand as
+    # "still" switched every 3 looked-at frames here, and lost the acting hand on
+    # plain videos with a second hand passing by; the lead's review, 2026-12-15).
+    other_start = (120.0, 400.0)
+    choice = chooser()
+    choice.observe(scene([other_start]), None)
+    path = [(560.0 - 16 * k, 420.0 - 10 * k) for k in range(10)]
+    for x, y in path:
+        window = (int(x) - 30, int(y) - 70, 60, 110)
+        choice.observe(scene([other_start, (x, y)]), window)
+        choice.choose(window)
+    rest = path[-1]
+    window = (int(rest[0]) - 30, int(rest[1]) - 70, 60, 110)
+    taken = []
+    for k in range(1, 15):
+        other = (other_start[0] + 14 * k, other_start[1] - 4 * k)
+        choice.observe(scene([other, rest]), window)
+        if (blob := choice.choose(window)) is not None:
+            taken.append((k, blob.moving_center.round().tolist()))
+    assert not taken, taken
+
+
 def test_a_skin_box_is_not_the_first_choice_nor_the_object() -> None:
     choice = chooser()
     choice.observe(scene([(300.0, 400.0)], box=(420, 300)), None)
