@@ -69,8 +69,9 @@ class HandChoiceConfig:
     still_fraction : float
         The tracked blob is still when under this fraction of its skin moves (0.05).
     switch_frames : int
-        Frames another blob must move while the tracked one is still before
-        it is taken as the hand (3: 0.1 s at 30 fps, above one-frame flicker).
+        Looked-at frames another blob must move while the tracked one is
+        still before it is taken as the hand (3: 0.2 s at 30 fps with
+        ``every_frames`` 2, above one-frame flicker).
     min_hand_area : float
         Smallest blob taken as a hand, fraction of the mean hand area (0.2).
     window_grow : float
