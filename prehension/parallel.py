@@ -314,7 +314,7 @@ def _pool_context(preload: Sequence[str]) -> multiprocessing.context.BaseContext
 #: library loads, so they must be in a worker's
 #: environment before it imports numpy: the fork server is started afterwards.
 THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS",
-                         "OPENCV_FOR_THREADS_NUM")
+                    "OPENCV_FOR_THREADS_NUM")
 
 
 def _pool_map(task: Callable[..., R], items: Iterable[T], processes: int, shared: Any,

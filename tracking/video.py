@@ -208,14 +208,16 @@ class _read_ahead:  # noqa: N801 - used as a context manager, like open()
     decoding (a third of ``track``'s time on the 16 s video) overlaps the
     tracking; ``benchmarks/bench_track.py process`` measures what it pays
     (benchmarks/RESULTS.md). At most ``depth`` frames wait; leaving the block
-    early (an error) stops the thread before the capture is released. Not
-    ``enabled``: the frames are read in the caller's thread.
+    early (an error) stops the thread before the capture is released; an
+    error in decoding is raised in the caller, as it is without the thread.
+    Not ``enabled``: the frames are read in the caller's thread.
     """
 
     def __init__(self, capture: cv2.VideoCapture, depth: int = 4, enabled: bool = True) -> None:
         self._capture, self._enabled = capture, enabled
         self._frames: queue.Queue[np.ndarray | None] = queue.Queue(depth)
         self._stop = threading.Event()
+        self._error: BaseException | None = None
         self._thread = threading.Thread(target=self._decode, name="prehension-decode",
                                         daemon=True)
 
@@ -233,12 +235,16 @@ class _read_ahead:  # noqa: N801 - used as a context manager, like open()
         try:
             while (got := self._capture.read())[0] and self._put(got[1]):
                 pass
+        except BaseException as error:  # noqa: BLE001 - re-raised in the caller
+            self._error = error
         finally:
             self._put(None)  # the end, also when decoding failed
 
     def _iterate(self) -> Iterator[np.ndarray]:
         while (frame := self._frames.get()) is not None:
             yield frame
+        if self._error is not None:
+            raise self._error
 
     def _read(self) -> Iterator[np.ndarray]:
         while (got := self._capture.read())[0]:

@@ -283,3 +283,25 @@ def test_read_ahead_stops_its_thread_when_the_loop_fails(tmp_path: Path) -> None
         raise RuntimeError
     capture.release()
     assert not [t for t in threading.enumerate() if t.name == "prehension-decode"]
+
+
+def test_read_ahead_raises_a_decoding_error_in_the_caller(tmp_path: Path) -> None:
+    from tracking.video import _read_ahead
+
+    class Failing:
+        """A capture that gives two frames, then fails as a broken decoder might."""
+
+        def __init__(self) -> None:
+            self.calls = 0
+
+        def read(self) -> tuple[bool, np.ndarray]:
+            self.calls += 1
+            if self.calls > 2:
+                raise cv2.error("decoder failed")
+            return True, np.zeros((4, 4, 3), np.uint8)
+
+    seen = []
+    with pytest.raises(cv2.error, match="decoder failed"), \
+            _read_ahead(Failing(), depth=2) as frames:  # type: ignore[arg-type]
+        seen.extend(frames)
+    assert len(seen) == 2
