@@ -9,10 +9,13 @@ Renders labelled 640 x 480, 30 fps trials with :mod:`datasets.synthetic_video`
   stay <= 3.0 (the CPU-time ratio, all threads, is shown beside it);
 * accuracy against the videos' truth, per variant (plain, each distractor
   alone, ``hard``, ``webcam`` and ``combined`` scenes drawn per video by
-  :func:`datasets.synthetic_video.draw_scene`), every video with a look of
+  :func:`datasets.synthetic_video.draw_scene`; and ``moving-hand``, the
+  other hand moving in view: reaching for something else, drifting, moving
+  while the acting hand pauses at the object, crossing between the start and
+  the object, three videos each), every video with a look of
   its own (``look="drawn"``: its own cup or box, whose template the locator
-  gets, skin tone, hand size, clothes, table, wall and light; also tabled by
-  object and skin tone): precision@20 px of the hand
+  gets, skin tone, hand size, clothes, table, wall and light; the 56 videos
+  before ``moving-hand`` also tabled by object and skin tone): precision@20 px of the hand
   centre on the median and on the worst video, the object centre's median
   error, the share of videos whose grasp frame is within +-6 frames, and how
   many found no grasp;
@@ -44,8 +47,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from datasets._video_motion import MotionConfig
+from datasets._video_motion import OTHER_HAND_MOVES, MotionConfig
 from datasets.synthetic_video import (
+    MOVING_HAND,
     VideoConfig,
     VideoTruth,
     object_template,
@@ -70,6 +74,12 @@ DRAWN = [(variant, s, task, grasp, trial) for variant in ("hard", "webcam", "com
          for s in range(3) for task in ("pick-and-place", "pick-and-lift")
          for grasp in ("top", "side") for trial in (1, 2)
          if (s + trial) % 2 == 0 or variant == "webcam" and s == 2]
+#: The other hand moving (after the 56 videos above, which it leaves as they
+#: were): every task x grasp for three subjects, each move three times.
+MOVING = [(s, task, grasp, OTHER_HAND_MOVES[(s + k) % len(OTHER_HAND_MOVES)])
+          for s in range(3)
+          for k, (task, grasp) in enumerate((t, g) for t in ("pick-and-place", "pick-and-lift")
+                                            for g in ("top", "side"))]
 
 
 def best_of(fn: Callable[[], object], repeats: int = REPEATS) -> float:
@@ -149,6 +159,12 @@ def render_accuracy_videos(folder: Path, look: str = "drawn",
         truth = simulate_video(path, task, grasp, subject, trial, seed,
                                VideoConfig(variant=variant, look=look))
         videos.append((variant, path, truth))
+    for subject, task, grasp, move in MOVING:
+        path = folder / f"{MOVING_HAND}_{subject}_{task}_{grasp}_{move}.mp4"
+        truth = simulate_video(path, task, grasp, subject, 1, seed,
+                               VideoConfig(variant=MOVING_HAND, look=look,
+                                           second_hand_move=move))
+        videos.append((MOVING_HAND, path, truth))
     return videos
 
 
@@ -170,6 +186,8 @@ def accuracy(videos: list[tuple[str, Path, VideoTruth]]) -> None:
         result = track_video(path, template_bgr=template_for(path, truth))
         score = scores(result, truth)
         by_variant.setdefault(variant, []).append(score)
+        if variant == MOVING_HAND:
+            continue  # the table by look stays that of the 56 videos before it
         for group in look_group(truth):
             by_look.setdefault(group, []).append(score)
     rows_of = list(by_variant.items()) + [("", [])] + sorted(by_look.items())
@@ -310,7 +328,7 @@ def main(parts: tuple[str, ...] = ("process", "speed", "accuracy", "predictors")
             accuracy(videos)
             print()
         if "predictors" in parts:
-            predictors([v for v in videos if v[0] not in ("hard", "webcam")])
+            predictors([v for v in videos if v[0] not in ("hard", "webcam", MOVING_HAND)])
 
 
 if __name__ == "__main__":

@@ -112,6 +112,8 @@ class VideoMotion:
         (-1 when there is no grasp).
     task, grasp, subject : str
     trial : int
+    other_hand : OtherHand or None
+        The subject's other hand when it moves in view (:func:`plan_other_hand`).
     """
 
     hand_xy: np.ndarray
@@ -125,6 +127,7 @@ class VideoMotion:
     grasp: str = ""
     subject: str = ""
     trial: int = 0
+    other_hand: OtherHand | None = None
 
     @property
     def frames(self) -> int:
@@ -303,3 +306,172 @@ def plan_motion(task: str, grasp: str, subject_index: int, trial: int, seed: int
     return VideoMotion(hand_xy=hand_xy, hand_angle=angle, opening=opening, cup_xy=cup_xy,
                        elbow_xy=elbow, grasp_frame=grasp_frame, release_frame=release_frame,
                        task=task, grasp=grasp, subject=f"s{subject_index:02d}", trial=trial)
+
+
+#: How the subject's other hand moves in the ``moving-hand`` variant: it
+#: reaches for something else and comes back, drifts (fidgets) all along,
+#: moves while the acting hand pauses at the object (at the grasp and at the
+#: release), or crosses the table between the acting hand's start and the object.
+OTHER_HAND_MOVES = ("reach", "drift", "pause", "cross")
+
+
+@dataclass(frozen=True, eq=False)
+class OtherHand:
+    """The subject's other hand moving on its own, one row per frame.
+
+    Attributes
+    ----------
+    hand_xy : ndarray, shape (n, 2), px
+        Palm centre.
+    hand_angle : ndarray, shape (n,), rad
+        Direction the fingers point (the forearm's, from ``elbow_xy``).
+    opening : float
+        Finger opening, 0 closed - 1 open.
+    elbow_xy : ndarray, shape (2,), px
+        Fixed end of its forearm (below the frame).
+    move : str
+        One of :data:`OTHER_HAND_MOVES`.
+    """
+
+    hand_xy: np.ndarray
+    hand_angle: np.ndarray
+    opening: float
+    elbow_xy: np.ndarray
+    move: str
+
+
+def _hold_then(path: np.ndarray, start: int, frames: int, points: np.ndarray) -> None:
+    """From frame ``start``, move along a cubic Bezier ``points`` (min-jerk) over
+    ``frames`` frames, then hold its end: in place."""
+    n = len(path)
+    start = min(max(start, 0), n - 1)
+    run = _bezier(points, frames)[: n - start]
+    path[start : start + len(run)] = run
+    path[start + len(run) :] = points[-1]
+
+
+def plan_other_hand(move: str, acting: VideoMotion, stage: Stage, table_y: float,
+                    rng: np.random.Generator) -> OtherHand:
+    """The other hand's movement during one trial of ``acting`` (``moving-hand``).
+
+    It starts at rest where a second hand lies (far on the table's right, or
+    beside the acting hand's start), and moves as people's idle hands do:
+
+    * ``reach``: to something else on the table 100-200 px away (not the
+      object), a pause there, and back, at any time of the trial;
+    * ``drift``: 60-140 px over the whole trial, with a sway of 5-15 px;
+    * ``pause``: 100-180 px and back, fastest while the acting hand pauses
+      at the object (closing on it, and letting it go);
+    * ``cross``: across the table between the acting hand's start and the
+      object, at any time of the trial.
+
+    Moves go at 4-8 px a frame on average (min-jerk: 7.5-15 at their peak). The palm
+    stays on the table; where it stops it keeps two palms from the object's
+    start box, and one on the way (as far as the table allows).
+
+    Raises
+    ------
+    ValueError
+        ``move`` is not one of :data:`OTHER_HAND_MOVES`.
+    """
+    if move not in OTHER_HAND_MOVES:
+        raise ValueError(f"move: expected one of {', '.join(OTHER_HAND_MOVES)}, got {move!r}")
+    w, h, size, fps = stage.width, stage.height, stage.hand_size_px, stage.fps
+    n = acting.frames
+    rest, cup = acting.hand_xy[0], acting.cup_xy[0]
+    half = np.asarray(stage.object_px, float) * stage.object_scale / 2.0
+    low = np.array([1.5 * size, table_y + 1.5 * size])
+    high = np.array([w - 1.5 * size, h - 1.5 * size])
+
+    def gap(p: np.ndarray) -> float:
+        """How far the palm is outside the object's start box, px (negative inside)."""
+        return float((np.abs(p - cup) - half).max())
+
+    def clear(a: np.ndarray, b: np.ndarray) -> bool:
+        """``b`` on the table two palms clear of the object's box, the way from
+        ``a`` one palm clear of it."""
+        way = a + np.linspace(0.0, 1.0, 12)[:, None] * (b - a)
+        return bool((b >= low).all() and (b <= high).all() and gap(b) > 2.0 * size
+                    and min(gap(p) for p in way) > size)
+
+    def place(near: np.ndarray, lo: float, hi: float) -> np.ndarray:
+        """A clear point ``lo``-``hi`` px from ``near`` on the table, any direction
+        (the one farthest from the object of 40 tries when none is clear)."""
+        best, best_gap = near, -np.inf
+        for _ in range(40):
+            a = rng.uniform(0, 2 * np.pi)
+            p = np.clip(near + rng.uniform(lo, hi) * np.array([np.cos(a), np.sin(a)]), low, high)
+            if clear(near, p) and np.hypot(*(p - near)) >= lo:
+                return p
+            if gap(p) > best_gap:
+                best, best_gap = p, gap(p)
+        return best
+
+    def frames(a: np.ndarray, b: np.ndarray) -> int:
+        """Frames of a move from ``a`` to ``b`` at a mean speed of 4-8 px a frame."""
+        return max(6, int(round(float(np.hypot(*(b - a))) / rng.uniform(4.0, 8.0))))
+
+    def bent(a: np.ndarray, b: np.ndarray, bow: float = 0.2) -> np.ndarray:
+        """Bezier control points from ``a`` to ``b`` with a small sideways bulge."""
+        chord = b - a
+        normal = np.array([-chord[1], chord[0]]) * rng.uniform(-bow, bow)
+        return np.array([a, a + chord / 3 + normal, b - chord / 3 + normal, b])
+
+    side = -1.0 if rest[0] > 0.3 * w else 1.0
+    places = [np.array([rng.uniform(0.8, 0.9) * w, rng.uniform(0.78, 0.88) * h]),
+              rest + np.array([side * rng.uniform(3.2, 4.5) * size,
+                               rng.uniform(-0.3, 0.3) * size])]
+    if rng.random() < 0.5:
+        places.reverse()
+    places = [np.clip(p, low, high) for p in places]
+    start = next((p for p in places if clear(p, p)), max(places, key=gap))
+    path = np.tile(start, (n, 1))
+    if move == "reach":
+        there = place(start, 100.0, 200.0)
+        home = np.clip(start + rng.normal(0, 6.0, 2), low, high)
+        go, back = frames(start, there), frames(there, home)
+        stay = int(round(rng.uniform(0.2, 0.6) * fps))
+        t0 = int(rng.integers(0, max(n - go - stay - back, 1)))
+        _hold_then(path, t0, go, bent(start, there))
+        _hold_then(path, t0 + go + stay, back, bent(there, home))
+    elif move == "drift":
+        there = place(start, 60.0, 140.0)
+        _hold_then(path, 0, n, bent(start, there))
+        period, amp = rng.uniform(1.0, 3.0) * fps, rng.uniform(5.0, 15.0)
+        phase = rng.uniform(0, 2 * np.pi)
+        sway = amp * np.sin(2 * np.pi * np.arange(n) / period + phase)
+        path = np.clip(path + sway[:, None] * rng.uniform(-1, 1, 2), low, high)
+    elif move == "pause":
+        # fastest in the middle of the load and of the release (0.25 s each, nominal)
+        there = place(start, 100.0, 180.0)
+        home = np.clip(start + rng.normal(0, 6.0, 2), low, high)
+        go, back = frames(start, there), frames(there, home)
+        t0 = acting.grasp_frame + 4 - go // 2 + int(rng.integers(-3, 4))
+        _hold_then(path, t0, go, bent(start, there))
+        t1 = max(acting.release_frame + 4 - back // 2 + int(rng.integers(-3, 4)), t0 + go)
+        _hold_then(path, t1, back, bent(there, home))
+    else:
+        # through a point between the start and the object, below their line
+        # (where a resting hand lies "between"), from one side to the other
+        middle = rest + rng.uniform(0.3, 0.6) * (cup - rest) + np.array([0.0, 0.12 * h])
+        while gap(middle) <= size and middle[1] < high[1]:
+            middle = middle + np.array([0.0, 0.25 * size])
+        ends, best = (middle, middle), -np.inf
+        for _ in range(20):
+            span = rng.uniform(2.5, 4.0) * size
+            slope = rng.uniform(-0.4, 0.4)
+            way = np.array([1.0, slope]) / np.hypot(1.0, slope) * rng.choice([-1.0, 1.0])
+            a, b = np.clip(middle - way * span, low, high), np.clip(middle + way * span, low, high)
+            if clear(middle, a) and clear(middle, b):
+                ends = (a, b)
+                break
+            if min(gap(a), gap(b)) > best:
+                ends, best = (a, b), min(gap(a), gap(b))
+        first, last = ends
+        path[:] = first
+        go = frames(first, last)
+        _hold_then(path, int(rng.integers(0, max(n - go, 1))), go, bent(first, last, 0.05))
+    angle0 = -np.pi / 2 + rng.uniform(-0.5, 0.5)
+    elbow = path[0] - np.array([np.cos(angle0), np.sin(angle0)]) * (size + 1.2 * h)
+    return OtherHand(hand_xy=path, hand_angle=_arm_angle(path, elbow),
+                     opening=float(rng.uniform(0.5, 1.0)), elbow_xy=elbow, move=move)

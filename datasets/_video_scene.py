@@ -419,6 +419,16 @@ def draw_arm(canvas: np.ndarray, wrist: np.ndarray, elbow: np.ndarray, width: in
     paint_skin(canvas, mask, skin, width * 0.3)
 
 
+def draw_hand(canvas: np.ndarray, pose: HandPose, elbow: np.ndarray, size: float,
+              arm_width: int, sleeve_bgr: tuple[int, int, int], texture: np.ndarray) -> None:
+    """The subject's other hand on its sleeved forearm from ``elbow``, in place
+    (its wrist a palm's half length behind the palm centre)."""
+    along = np.array([np.cos(pose.angle), np.sin(pose.angle)])
+    wrist = np.array([pose.x, pose.y]) - along * size
+    draw_arm(canvas, wrist, elbow, arm_width, sleeve_bgr, None, 0.0)
+    paint_skin(canvas, hand_mask(canvas.shape[:2], pose, size), texture, size * 0.4)
+
+
 @dataclass(frozen=True)
 class Props:
     """What of the scene stands still, and where (px, BGR).
@@ -481,10 +491,8 @@ def static_layer(props: Props, rng: np.random.Generator,
         pose = HandPose(x=float(x), y=float(y), angle=-np.pi / 2 + rng.uniform(-0.5, 0.5),
                         opening=float(rng.uniform(0.5, 1.0)))
         along = np.array([np.cos(pose.angle), np.sin(pose.angle)])
-        wrist = np.array([pose.x, pose.y]) - along * size
-        elbow = wrist - along * 1.2 * h
-        draw_arm(image, wrist, elbow, props.arm_width_px, props.sleeve_bgr, None, 0.0)
-        paint_skin(image, hand_mask((h, w), pose, size), texture, size * 0.4)
+        elbow = np.array([pose.x, pose.y]) - along * size - along * 1.2 * h
+        draw_hand(image, pose, elbow, size, props.arm_width_px, props.sleeve_bgr, texture)
     if "skin-box" in props.distractors:
         mask = np.zeros((h, w), np.uint8)
         bw, bh = int(rng.uniform(0.09, 0.13) * w), int(rng.uniform(0.07, 0.1) * h)

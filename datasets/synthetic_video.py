@@ -23,7 +23,11 @@ or far away, the box near the start, any cup size from 80 to 200 px;
 arm entering from the bottom or from the side, the hand moving from frame 0 or
 resting first, auto-exposure and white-balance drift, softness, stronger
 noise and JPEG compression. ``combined`` draws both at once: a ``hard``
-scene filmed under ``webcam`` conditions.
+scene filmed under ``webcam`` conditions. ``moving-hand``: the subject's
+other hand, drawn like the resting one, moves during the trial as idle hands
+do (:data:`datasets._video_motion.OTHER_HAND_MOVES`: it reaches for something
+else, drifts, moves while the acting hand pauses at the object, or crosses
+between the start and the object), with any cup size from 80 to 200 px.
 
 ``look="drawn"`` (:func:`draw_look`) gives every video a look of its own, in
 any variant: its own object (the cup recoloured and stretched, or a printed
@@ -42,14 +46,24 @@ import cv2
 import numpy as np
 
 from datasets import _video_scene as scene
-from datasets._video_motion import MotionConfig, Stage, VideoMotion, plan_motion
+from datasets._video_motion import (
+    OTHER_HAND_MOVES,
+    MotionConfig,
+    Stage,
+    VideoMotion,
+    plan_motion,
+    plan_other_hand,
+)
 from datasets.errors import DatasetError, SessionFormatError
 from datasets.json_file import read_json, write_json
 from datasets.output import atomic_path, atomic_write
 
 #: Things in the scene that are skin-coloured but not the acting hand.
 DISTRACTORS = ("bare-forearm", "second-hand", "skin-box", "brown-mug")
-VARIANTS = ("plain", *DISTRACTORS, "hard", "webcam", "combined")
+#: The subject's other hand moving in view (its own variant; not drawn by ``hard``,
+#: so that the scenes drawn before it stay the same).
+MOVING_HAND = "moving-hand"
+VARIANTS = ("plain", *DISTRACTORS, "hard", "webcam", "combined", MOVING_HAND)
 #: Where the resting second hand lies: beside the start, on the way to the cup, far.
 SECOND_HAND_PLACES = ("beside", "between", "far")
 #: Where the acting arm enters the frame.
@@ -112,6 +126,10 @@ class VideoConfig:
         own (none for ``plain``, ``webcam``; drawn by :func:`draw_scene` for ``hard``).
     second_hand_place : str
         One of :data:`SECOND_HAND_PLACES` (``"beside"``).
+    second_hand_move : str
+        How the other hand moves when :data:`MOVING_HAND` is in the scene: one
+        of :data:`datasets._video_motion.OTHER_HAND_MOVES`, or ``""``: drawn by
+        :func:`draw_scene` (``"reach"`` when not drawn).
     entry : str
         One of :data:`ENTRIES` (``"bottom"``).
     mirror : bool
@@ -159,6 +177,7 @@ class VideoConfig:
     motion: MotionConfig = field(default_factory=MotionConfig)
     distractors: tuple[str, ...] | None = None
     second_hand_place: str = "beside"
+    second_hand_move: str = ""
     entry: str = "bottom"
     mirror: bool = False
     white_balance_drift: float = 0.0
@@ -177,10 +196,13 @@ class VideoConfig:
             raise ValueError(
                 f"variant: expected one of {', '.join(VARIANTS)}, got {self.variant!r}"
             )
-        unknown = set(self.distractors or ()) - set(DISTRACTORS)
+        unknown = set(self.distractors or ()) - {*DISTRACTORS, MOVING_HAND}
         if unknown:
-            raise ValueError(f"distractors: expected some of {', '.join(DISTRACTORS)}, got "
-                             f"{sorted(unknown)}")
+            raise ValueError(f"distractors: expected some of {', '.join(DISTRACTORS)}, "
+                             f"{MOVING_HAND}, got {sorted(unknown)}")
+        if self.second_hand_move not in ("", *OTHER_HAND_MOVES):
+            raise ValueError(f"second_hand_move: expected one of "
+                             f"{', '.join(OTHER_HAND_MOVES)}, got {self.second_hand_move!r}")
         if self.second_hand_place not in SECOND_HAND_PLACES or self.entry not in ENTRIES:
             raise ValueError(f"second_hand_place, entry: expected one of "
                              f"{SECOND_HAND_PLACES} and of {ENTRIES}, got "
@@ -202,7 +224,7 @@ class VideoConfig:
         """The distractors drawn in the scene (the variant's when not set)."""
         if self.distractors is not None:
             return self.distractors
-        return (self.variant,) if self.variant in DISTRACTORS else ()
+        return (self.variant,) if self.variant in (*DISTRACTORS, MOVING_HAND) else ()
 
 
 #: Sleeves and shirts a subject may wear (BGR; none near skin hue).
@@ -253,8 +275,9 @@ def draw_scene(config: VideoConfig, rng: np.random.Generator) -> VideoConfig:
     ``hard`` distractors and cup size.
 
     ``hard``: two to four distractors, the second hand at any of
-    :data:`SECOND_HAND_PLACES`, a cup of 80-200 px. ``webcam``: mirrored or
-    not, the arm from the bottom or the left, the hand resting 0-1.2 s
+    :data:`SECOND_HAND_PLACES`, a cup of 80-200 px. ``moving-hand``: a cup of
+    80-200 px and how the other hand moves (unless ``second_hand_move`` is
+    set). ``webcam``: mirrored or not, the arm from the bottom or the left, the hand resting 0-1.2 s
     before it moves, exposure and white-balance drift, blur, noise, JPEG
     quality 35-70 and a cup of 80-200 px. The ranges are what a 640 x 480
     webcam on a desk shows, not tuned to the tracker. With ``look="drawn"``
@@ -268,11 +291,14 @@ def draw_scene(config: VideoConfig, rng: np.random.Generator) -> VideoConfig:
         return replace(filmed, variant="combined", distractors=staged.distractors,
                        object_scale=staged.object_scale,
                        second_hand_place=staged.second_hand_place)
-    if config.variant not in ("hard", "webcam"):
+    if config.variant not in ("hard", "webcam", MOVING_HAND):
         return config
     # the cup photograph's outline is 279 px (square root of its area): 0.29-0.72
     # makes it 80-200 px in the frame
     object_scale = float(rng.uniform(0.29, 0.72))
+    if config.variant == MOVING_HAND:
+        move = config.second_hand_move or str(rng.choice(OTHER_HAND_MOVES))
+        return replace(config, object_scale=object_scale, second_hand_move=move)
     if config.variant == "hard":
         count = int(rng.integers(2, len(DISTRACTORS) + 1))
         chosen = rng.choice(len(DISTRACTORS), count, replace=False)
@@ -472,6 +498,7 @@ def render_video(path: str | os.PathLike[str], motion: VideoMotion | np.ndarray,
     motion : VideoMotion or ndarray, shape (n, 2), px
         The movement (see :func:`datasets._video_motion.plan_motion`), or a
         bare palm-centre path - then the cup stays put and is never grasped.
+        Its ``other_hand``, when planned, is drawn too (under the acting arm).
     config : VideoConfig
     rng : numpy Generator, optional
         Source of texture, noise and shake (seeded 0 when omitted).
@@ -533,6 +560,7 @@ def render_video(path: str | os.PathLike[str], motion: VideoMotion | np.ndarray,
     jpeg = [cv2.IMWRITE_JPEG_QUALITY, int(config.jpeg_quality)]
     light = np.asarray(config.light_bgr, np.float64)
     bare = texture if "bare-forearm" in distractors else None
+    other = motion.other_hand
     target = Path(path)
     with atomic_path(target) as tmp:
         tmp_name = str(tmp)
@@ -544,6 +572,12 @@ def render_video(path: str | os.PathLike[str], motion: VideoMotion | np.ndarray,
             frame = still.copy()
             top_left = np.round(motion.cup_xy[i] - half_patch).astype(int)
             scene.blend(frame, cup, cup_alpha, int(top_left[0]), int(top_left[1]))
+            if other is not None:
+                scene.draw_hand(frame, scene.HandPose(
+                    x=float(other.hand_xy[i, 0]), y=float(other.hand_xy[i, 1]),
+                    angle=float(other.hand_angle[i]), opening=other.opening),
+                    other.elbow_xy, config.hand_size_px, config.arm_width_px,
+                    config.sleeve_bgr, texture)
             pose = scene.HandPose(x=float(motion.hand_xy[i, 0]), y=float(motion.hand_xy[i, 1]),
                                   angle=float(motion.hand_angle[i]),
                                   opening=float(motion.opening[i]))
@@ -620,6 +654,13 @@ def simulate_video(path: str | os.PathLike[str], task: str, grasp: str, subject_
     config = draw_scene(config, np.random.default_rng([seed, subject_index, trial,
                                                        TASKS.index(task), GRASPS.index(grasp), 11]))
     motion = plan_motion(task, grasp, subject_index, trial, seed, config.motion, stage(config))
+    if MOVING_HAND in config.scene_distractors:
+        other = plan_other_hand(config.second_hand_move or OTHER_HAND_MOVES[0], motion,
+                                stage(config), config.table_y,
+                                np.random.default_rng([seed, subject_index, trial,
+                                                       TASKS.index(task), GRASPS.index(grasp),
+                                                       13]))
+        motion = replace(motion, other_hand=other)
     truth = render_video(path, motion, config, rng)
     truth.save(truth_path(path))
     if config.look == "drawn":

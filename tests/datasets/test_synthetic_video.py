@@ -11,10 +11,18 @@ import numpy as np
 import pytest
 
 from datasets import _video_scene
-from datasets._video_motion import MotionConfig, plan_motion
+from datasets._video_motion import (
+    OTHER_HAND_MOVES,
+    MotionConfig,
+    Stage,
+    VideoMotion,
+    plan_motion,
+    plan_other_hand,
+)
 from datasets.errors import DatasetError, SessionFormatError
 from datasets.synthetic_video import (
     OBJECT_TEMPLATE,
+    TASKS,
     VideoConfig,
     VideoTruth,
     draw_scene,
@@ -277,3 +285,72 @@ def test_a_drawn_look_gives_each_video_its_own_object_subject_and_room(tmp_path)
     assert first.shape != second.shape or np.abs(first.astype(int) - second).mean() > 10
     truth = VideoTruth.load(truth_path(paths[0]))
     assert _skin_share(read_frames(paths[0]), truth) >= 0.9
+
+
+def _acting(grasp: str = "top", task: str = "pick-and-lift", subject: int = 1,
+            object_scale: float = 0.5) -> tuple[VideoMotion, Stage]:
+    scene_stage = replace(stage(VideoConfig()), object_scale=object_scale)
+    return plan_motion(task, grasp, subject, 1, 3, MotionConfig(), scene_stage), scene_stage
+
+
+@pytest.mark.parametrize("move", OTHER_HAND_MOVES)
+def test_the_other_hand_moves_on_the_table_clear_of_the_object(move):
+    for k in range(6):
+        acting, scene_stage = _acting(("top", "side")[k % 2], TASKS[k // 3], k, 0.3 + 0.08 * k)
+        other = plan_other_hand(move, acting, scene_stage, 175, np.random.default_rng(k))
+        path = other.hand_xy
+        assert path.shape == acting.hand_xy.shape and np.isfinite(path).all()
+        assert (path[:, 1] > 175).all() and (path[:, 0] > 0).all() and (path[:, 0] < 640).all()
+        travel = np.hypot(*(path.max(axis=0) - path.min(axis=0)))
+        assert travel >= 50, (move, k, travel)
+        speed = np.hypot(*np.diff(path, axis=0).T)
+        assert speed.max() < 20  # a hand, not a jump
+        # its palm centre never enters the object's start box
+        half = np.asarray(scene_stage.object_px) * scene_stage.object_scale / 2
+        gap = (np.abs(path - acting.cup_xy[0]) - half).max(axis=1)
+        assert gap.min() > 0, (move, k, gap.min())
+
+
+def test_the_other_hand_moves_while_the_acting_hand_pauses_at_the_object():
+    for k in range(6):
+        acting, scene_stage = _acting(("top", "side")[k % 2], TASKS[k // 3], k)
+        other = plan_other_hand("pause", acting, scene_stage, 175, np.random.default_rng(k))
+        g = acting.grasp_frame
+        # over the load (the hand closing on the object, 0.25 s nominal)
+        still = np.hypot(*(acting.hand_xy[g + 6] - acting.hand_xy[g]))
+        moving = np.hypot(*(other.hand_xy[g + 6] - other.hand_xy[g]))
+        assert still < 0.5 and moving > 20, (k, still, moving)
+
+
+def test_the_other_hand_crosses_between_the_start_and_the_object():
+    for k in range(6):
+        acting, scene_stage = _acting(("top", "side")[k % 2], TASKS[k // 3], k)
+        other = plan_other_hand("cross", acting, scene_stage, 175, np.random.default_rng(k))
+        rest, cup = acting.hand_xy[0], acting.cup_xy[0]
+        # it starts on one side of the start-object line's middle and ends on the other
+        lo, hi = rest[0] + 0.2 * (cup[0] - rest[0]), rest[0] + 0.7 * (cup[0] - rest[0])
+        xs = other.hand_xy[:, 0]
+        assert min(xs[0], xs[-1]) < lo and max(xs[0], xs[-1]) > hi, (k, xs[0], xs[-1])
+
+
+def test_a_moving_hand_video_shows_the_other_hand_where_it_moves(tmp_path):
+    config = replace(FAST, variant="moving-hand", second_hand_move="pause")
+    assert draw_scene(config, np.random.default_rng(0)).second_hand_move == "pause"
+    drawn = {draw_scene(VideoConfig(variant="moving-hand"), np.random.default_rng(k)
+                        ).second_hand_move for k in range(20)}
+    assert drawn == set(OTHER_HAND_MOVES)
+    truth = simulate_video(tmp_path / "v.mp4", "pick-and-place", "top", 1, 1, 0, config)
+    assert truth.distractors == ("moving-hand",)
+    motion = plan_motion("pick-and-place", "top", 1, 1, 0, config.motion, stage(config))
+    other = plan_other_hand("pause", motion, stage(config), config.table_y,
+                            np.random.default_rng([0, 1, 1, 0, 0, 13]))
+    frames = read_frames(tmp_path / "v.mp4")
+    first, last = other.hand_xy[0], other.hand_xy[truth.grasp_frame + 5]
+    assert np.hypot(*(first - last)) > 30
+    for i, (x, y) in ((0, first), (truth.grasp_frame + 5, last)):
+        hue, sat, _ = cv2.cvtColor(frames[i][int(y) - 2 : int(y) + 3, int(x) - 2 : int(x) + 3],
+                                   cv2.COLOR_BGR2HSV).reshape(-1, 3).mean(axis=0)
+        assert hue < 25 and 30 < sat < 170, (i, hue, sat)
+    assert _skin_share(frames, truth) >= 0.9
+    with pytest.raises(ValueError, match="second_hand_move"):
+        VideoConfig(second_hand_move="wave")
