@@ -109,6 +109,11 @@ class ObjectWatch:
         return self._derived()[0].copy()
 
     @property
+    def detected_at(self) -> int:
+        """The frame of the detection being followed (a large negative number before any)."""
+        return self._last_detect
+
+    @property
     def size(self) -> float:
         """Object size (square root of the outline's area), px."""
         return 0.0 if self.corners is None else _outline_size(self.corners)

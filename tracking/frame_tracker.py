@@ -32,6 +32,11 @@ SKIN_OBJECT_FRACTION = 0.2
 #: The excluded face box is grown by this fraction of its size on each side and
 #: by twice that downwards (neck).
 FACE_GROW = 0.25
+#: The object is being carried when its centre moved this fraction of a hand
+#: length between the frames :data:`CARRY_FRAMES` apart (a transport or a lift
+#: moves it 3-5 px a frame; a detection's jitter is about 1 px).
+CARRY_SHIFT = 0.25
+CARRY_FRAMES = 10
 
 
 @dataclass(frozen=True)
@@ -224,6 +229,7 @@ class FrameTracker:
         self.hand_box: Box | None = None  # the hand window, frame px (None when lost)
         self.start_box: Box | None = None  # where the tracker was last started, frame px
         self.tracker = self._tracker(None)
+        self._carry_count = 0  # looked-at frames in a row another blob carried the object
         #: every frame's tracks so far; :meth:`_backfill` may correct earlier ones
         self.tracks: list[FrameTrack] = []
         self._blobs: list[list[Blob]] = []
@@ -253,20 +259,92 @@ class FrameTracker:
         lost_long = tracker.window is None or \
             tracker.lost_frames >= MAX_BRIDGE_FRAMES
         blob = chooser.first(avoid) if lost_long else chooser.choose(self.hand_box, avoid)
+        carrier = None if blob is not None or lost_long else self._carrier()
+        blob = blob if carrier is None else carrier
         if blob is not None:
             self.start_box = chooser.start_window(blob)
             self.tracker = self._tracker(self.start_box)
             if not lost_long:
-                self._backfill(blob)
+                self._backfill(blob, anchor=carrier is None)
 
-    def _backfill(self, blob: Blob) -> None:
+    def _carrier(self) -> Blob | None:
+        """Another blob that carries the object while the tracked hand does not.
+
+        The acting hand is the one that moves the object (a person watching
+        takes the hand that goes to the object and moves it). When both hands
+        move, "the tracked blob still while another moves" cannot tell them
+        apart; the object can. It is moving: its centre moved
+        :data:`CARRY_SHIFT` of a hand length over the last
+        :data:`CARRY_FRAMES` frames, followed (not found again by a new
+        detection meanwhile). The tracked window did not move with it (less
+        than half of that along the same way), and another moving skin
+        blob touches its outline (within a quarter hand length) and moved
+        with it (a blob stood where it is less the object's shift), for
+        ``switch_frames`` looked-at frames in a row. A hand paused at the
+        object is never left by this rule (the object does not move), nor a
+        hand that carries it.
+        """
+        watch, chooser, hand, tracks = self.watch, self.chooser, self.hand_box, self.tracks
+        found = None
+        # the object's way over the last frames, not a jump to a new detection
+        if watch is not None and watch.corners is not None and hand is not None \
+                and len(tracks) >= CARRY_FRAMES \
+                and watch.detected_at < len(tracks) - CARRY_FRAMES:
+            reach = float(chooser.limits.mean_size.max())
+            then, now = tracks[-CARRY_FRAMES], tracks[-1]
+            shift = np.zeros(2)
+            if then.object is not None and now.object is not None:
+                shift = np.subtract(now.object, then.object)
+            moved = float(np.hypot(*shift))
+            along = moved
+            if moved >= CARRY_SHIFT * reach and then.hand_center is not None \
+                    and now.hand_center is not None:
+                along = float(np.dot(np.subtract(now.hand_center, then.hand_center), shift)) \
+                    / moved
+            corners = watch.corners[None]
+            if moved >= CARRY_SHIFT * reach and along < 0.5 * moved:
+                s = chooser.config.scene_step
+                x, y, w, h = hand
+                labels = chooser.labels
+                row = min(int((y + h / 2) // s), labels.shape[0] - 1)
+                col = min(int((x + w / 2) // s), labels.shape[1] - 1)
+                own = int(labels[row, col])
+                least = chooser.config.mover_hand_area * 0.6 * float(
+                    np.prod(chooser.limits.mean_size))
+                # the carrier moved with the object: a blob stood where it is
+                # less the object's shift, CARRY_FRAMES frames ago
+                earlier = self._blobs[-CARRY_FRAMES]
+                slack = max(0.5 * moved, 0.5 * reach)
+
+                def carries(b: Blob) -> bool:
+                    if b.label == own or b.moving < least or \
+                            box_gap(np.array([b.box], float), corners)[0] > 0.25 * reach:
+                        return False
+                    start = b.center - shift
+                    return any(np.hypot(*(e.center - start)) <= slack for e in earlier)
+
+                touching = [b for b in chooser.blobs if carries(b)]
+                found = max(touching, key=lambda b: b.moving) if touching else None
+        if found is None:
+            self._carry_count = 0
+            return None
+        self._carry_count += 1
+        if self._carry_count < chooser.config.switch_frames:
+            return None
+        self._carry_count = 0
+        return found
+
+    def _backfill(self, blob: Blob, anchor: bool = True) -> None:
         """Put the hand where it rested in the frames tracked on another blob.
 
         A hand that rests before it moves looks like any resting skin; once it
         moves and is taken (:meth:`HandChooser.choose`), the frames before are
         set to the blob it rested as, followed back from where it started to
         move for as long as a blob stands where it rested and the track was
-        elsewhere.
+        elsewhere. With ``anchor`` False (a hand taken as it carries the
+        object), the chain follows the blob back along its way instead: a
+        hand that moved all along is where the blob nearest to it a frame
+        later stood.
         """
         reach = float(self.chooser.limits.mean_size.max())
         ref = blob.moving_center
@@ -285,7 +363,9 @@ class FrameTracker:
                              track.hand_center[1] - center[1]) <= reach:
                 return
             self.tracks[j] = replace(track, hand=window, hand_center=center, lost=False)
-            if not anchored:
+            if not anchor:
+                ref = rest.center
+            elif not anchored:
                 # the hand rested in one place: the chain does not wander from
                 # it to other resting things (a box beside the rest position)
                 ref, anchored = rest.center, True

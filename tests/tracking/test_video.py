@@ -237,6 +237,23 @@ def test_grasp_frame_is_the_grasp_rule_over_the_track(tracked) -> None:
     assert result.grasp_frame == expected is not None
 
 
+@pytest.mark.parametrize("move", ["reach", "drift", "cross", "pause"])
+def test_the_hand_that_moves_the_object_is_the_one_tracked(tmp_path: Path, move: str) -> None:
+    # The other hand moves while the acting hand rests, or with it (it reaches
+    # for something else, drifts, crosses the table): "the tracked blob still
+    # while another moves" cannot tell them apart, and before the object
+    # rule the other hand was taken first and kept (0.000-0.013 of the frames
+    # in the first three; pause 1.000 on both). The acting hand is the one
+    # that moves the object; a hand paused at the object is kept.
+    path = tmp_path / f"{move}.mp4"
+    truth = simulate_video(path, "pick-and-place", "top", 1, 1, 5,
+                           VideoConfig(variant="moving-hand", motion=SHORT,
+                                       second_hand_move=move))
+    result = track_video(path, template_bgr=object_template())
+    assert precision_at(result, truth) >= (0.95 if move == "pause" else 0.9)
+    assert result.grasp_frame is not None and abs(result.grasp_frame - truth.grasp_frame) <= 6
+
+
 def _numbered_video(path: Path, n: int) -> None:
     writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), 30.0, (64, 48))
     for i in range(n):
