@@ -291,16 +291,8 @@ class FrameTracker:
                 and len(tracks) >= CARRY_FRAMES \
                 and watch.detected_at < len(tracks) - CARRY_FRAMES:
             reach = float(chooser.limits.mean_size.max())
-            then, now = tracks[-CARRY_FRAMES], tracks[-1]
-            shift = np.zeros(2)
-            if then.object is not None and now.object is not None:
-                shift = np.subtract(now.object, then.object)
+            shift, along = self._object_way(len(tracks) - 1)
             moved = float(np.hypot(*shift))
-            along = moved
-            if moved >= CARRY_SHIFT * reach and then.hand_center is not None \
-                    and now.hand_center is not None:
-                along = float(np.dot(np.subtract(now.hand_center, then.hand_center), shift)) \
-                    / moved
             corners = watch.corners[None]
             if moved >= CARRY_SHIFT * reach and along < 0.5 * moved:
                 s = chooser.config.scene_step
@@ -334,6 +326,20 @@ class FrameTracker:
         self._carry_count = 0
         return found
 
+    def _object_way(self, j: int) -> tuple[np.ndarray, float]:
+        """How far the object moved over the :data:`CARRY_FRAMES` frames to
+        frame ``j`` (a vector, px), and how far the track's hand moved along
+        that way meanwhile (px; the object's distance when either is unknown,
+        or when the object did not move)."""
+        then, now = self.tracks[j - CARRY_FRAMES + 1], self.tracks[j]
+        shift = np.zeros(2)
+        if then.object is not None and now.object is not None:
+            shift = np.subtract(now.object, then.object)
+        moved = float(np.hypot(*shift))
+        if moved == 0 or then.hand_center is None or now.hand_center is None:
+            return shift, moved
+        return shift, float(np.dot(np.subtract(now.hand_center, then.hand_center), shift)) / moved
+
     def _backfill(self, blob: Blob, anchor: bool = True) -> None:
         """Put the hand where it rested in the frames tracked on another blob.
 
@@ -344,12 +350,25 @@ class FrameTracker:
         elsewhere. With ``anchor`` False (a hand taken as it carries the
         object), the chain follows the blob back along its way instead: a
         hand that moved all along is where the blob nearest to it a frame
-        later stood.
+        later stood. That chain stops at the last frame where the track
+        itself moved with the object, within a hand length of it: there the
+        tracked hand was the one carrying it. So when the other hand pushes
+        the cup after the task, it is taken from the push on, and the task's
+        own reach and transport are not rewritten onto it.
         """
         reach = float(self.chooser.limits.mean_size.max())
         ref = blob.moving_center
         anchored = False
         for j in range(len(self.tracks) - 1, -1, -1):
+            if not anchor and j >= CARRY_FRAMES:
+                shift, along = self._object_way(j)
+                moved = float(np.hypot(*shift))
+                held = self.tracks[j]
+                if moved >= CARRY_SHIFT * reach and along >= 0.5 * moved and \
+                        held.object is not None and held.hand_center is not None and \
+                        np.hypot(held.hand_center[0] - held.object[0],
+                                 held.hand_center[1] - held.object[1]) <= reach:
+                    return
             near = [b for b in self._blobs[j] if np.hypot(*(b.center - ref)) <= reach]
             if not near:
                 return

@@ -7,16 +7,25 @@ grasp frame, and each hard variant of the simulator.
 
 from __future__ import annotations
 
+import itertools
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
 
-from datasets._video_motion import MotionConfig
+from datasets._video_motion import MotionConfig, OtherHand, _arm_angle, plan_motion
 from datasets.session import Phase
-from datasets.synthetic_video import VideoConfig, VideoTruth, object_template, simulate_video
+from datasets.synthetic_video import (
+    VideoConfig,
+    VideoTruth,
+    object_template,
+    render_video,
+    simulate_video,
+    stage,
+)
 from perception.constraints import KinematicConstraints
 from perception.skin import NoFaceFound
 from tasks.grasp_event import grasp_frame
@@ -252,6 +261,48 @@ def test_the_hand_that_moves_the_object_is_the_one_tracked(tmp_path: Path, move:
     result = track_video(path, template_bgr=object_template())
     assert precision_at(result, truth) >= (0.95 if move == "pause" else 0.9)
     assert result.grasp_frame is not None and abs(result.grasp_frame - truth.grasp_frame) <= 6
+
+
+def _eased(n: int, keys: list[tuple[int, tuple[float, float]]]) -> np.ndarray:
+    """A path through ``(frame, (x, y))`` keys, minimum-jerk between them, held outside."""
+    path = np.tile(np.asarray(keys[0][1], float), (n, 1))
+    for (f0, a), (f1, b) in itertools.pairwise(keys):
+        u = (np.arange(f0, f1) - f0) / (f1 - f0)
+        path[f0:f1] = np.asarray(a) + (10 * u**3 - 15 * u**4 + 6 * u**5)[:, None] * \
+            (np.asarray(b, float) - np.asarray(a))
+    path[keys[-1][0]:] = keys[-1][1]
+    return path
+
+
+def test_a_push_of_the_other_hand_after_the_task_does_not_rewrite_the_task(
+        tmp_path: Path) -> None:
+    # The acting hand places the cup and withdraws; 18 frames later the
+    # other hand slides the cup 70 px back. The carried-object rule takes
+    # the other hand at the push; before its backfill stopped at the task's
+    # own carry, the whole track was rewritten onto it (precision 0.000,
+    # the grasp at the push, 93 frames late).
+    config = VideoConfig()
+    motion = plan_motion("pick-and-place", "side", 1, 1, 5, config.motion, stage(config))
+    n = motion.frames + 70
+    hold = np.arange(n).clip(max=motion.frames - 1)
+    cup = motion.cup_xy[hold] + _eased(n, [(118, (0, 0)), (140, (-70, -10))])
+    touch = motion.cup_xy[-1] + (40, 105)
+    other = _eased(n, [(0, (590, 430)), (100, (590, 430)), (116, tuple(touch)),
+                       (118, tuple(touch)), (140, tuple(touch + (-70, -10))),
+                       (142, tuple(touch + (-70, -10))), (165, (590, 430))])
+    elbow = other[0] - np.array([np.cos(-np.pi / 2 + 0.2), np.sin(-np.pi / 2 + 0.2)]) * 612
+    motion = replace(motion, hand_xy=motion.hand_xy[hold], hand_angle=motion.hand_angle[hold],
+                     opening=motion.opening[hold], cup_xy=cup,
+                     other_hand=OtherHand(hand_xy=other, hand_angle=_arm_angle(other, elbow),
+                                          opening=0.8, elbow_xy=elbow, move="reach"))
+    path = tmp_path / "push.mp4"
+    truth = render_video(path, motion, config, np.random.default_rng(1))
+    result = track_video(path, template_bgr=object_template(config))
+    assert result.grasp_frame is not None and abs(result.grasp_frame - truth.grasp_frame) <= 6
+    # the reach, the grasp and the transport stay the acting hand's (0.913:
+    # the last frames before the release, where the cup slows, are the push's)
+    error = np.hypot(*(result.camera.center - truth.hand_center).T)[:motion.release_frame]
+    assert np.mean(np.nan_to_num(error, nan=np.inf) <= 20) >= 0.85
 
 
 def _numbered_video(path: Path, n: int) -> None:
