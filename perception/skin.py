@@ -332,7 +332,8 @@ class SkinModel:
         """Learn the histogram from faces in the first ``config.face_frames`` frames.
 
         For every frame with a face, the hue histogram of the inner part of the
-        largest face box is normalised; the model is their mean (002).
+        largest face box that holds pixels of reliable hue is normalised; the
+        model is their mean (002).
 
         Parameters
         ----------
@@ -361,13 +362,18 @@ class SkinModel:
             if accept is not None:
                 size = (frame.shape[1], frame.shape[0])
                 faces = [face for face in faces if accept(face, size)]
-            if not faces:
+            # the largest face with colour: a false face on something grey
+            # (a white shelf, a rocket on a poster) has no reliable hue and
+            # would hide the real face beside it in every frame
+            for face in faces:
+                x, y, w, h = inner_box(face, self.config.face_inner_fraction)
+                counts = self._hue_histogram(frame[y : y + h, x : x + w])
+                if counts.sum() > 0:
+                    break
+            else:
                 continue
-            x, y, w, h = inner_box(faces[0], self.config.face_inner_fraction)
-            counts = self._hue_histogram(frame[y : y + h, x : x + w])
-            if counts.sum() > 0:
-                histograms.append(counts / counts.sum())
-                boxes.append(faces[0])
+            histograms.append(counts / counts.sum())
+            boxes.append(face)
             hs = self._hs_counts(frame[y : y + h, x : x + w])
             if hs.sum() > 0:
                 hs_histograms.append(hs / hs.sum())

@@ -154,3 +154,18 @@ def test_from_file_takes_a_saved_model_or_an_image_of_skin(tmp_path) -> None:
         SkinModel.from_file(tmp_path / "noise.png")
     with pytest.raises(ImageReadError, match=r"gone.png: expected an image of skin.*cannot read"):
         SkinModel.from_file(tmp_path / "gone.png")
+
+
+def test_a_grey_false_face_does_not_hide_the_real_one(monkeypatch) -> None:
+    # A Haar false positive on something grey (a white rocket on a poster,
+    # found by the independent webcam check) was the largest box in every
+    # frame; its inner part has no reliable hue, so every frame was skipped
+    # and a video with a clear face was refused.
+    frame = np.full((240, 320, 3), 128, np.uint8)
+    frame[20:120, 150:250] = 200  # the grey "face"
+    frame[30:90, 40:100] = (120, 150, 200)  # the skin-coloured one
+    boxes = [(150, 20, 100, 100), (40, 30, 60, 60)]
+    monkeypatch.setattr("perception.skin.find_faces", lambda *args, **kwargs: boxes)
+    model = SkinModel().fit_faces([frame] * 3, source="clip.mp4")
+    assert model.face_boxes_ and set(model.face_boxes_) == {boxes[1]}
+    assert model.back_project(np.full((4, 4, 3), (120, 150, 200), np.uint8)).min() == 255
