@@ -259,7 +259,7 @@ class FrameTracker:
         lost_long = tracker.window is None or \
             tracker.lost_frames >= MAX_BRIDGE_FRAMES
         blob = chooser.first(avoid) if lost_long else chooser.choose(self.hand_box, avoid)
-        carrier = None if blob is not None or lost_long else self._carrier()
+        carrier = None if blob is not None or lost_long else self._carrier(avoid)
         blob = blob if carrier is None else carrier
         if blob is not None:
             self.start_box = chooser.start_window(blob)
@@ -267,7 +267,7 @@ class FrameTracker:
             if not lost_long:
                 self._backfill(blob, anchor=carrier is None)
 
-    def _carrier(self) -> Blob | None:
+    def _carrier(self, avoid: Box | None) -> Blob | None:
         """Another blob that carries the object while the tracked hand does not.
 
         The acting hand is the one that moves the object (a person watching
@@ -280,7 +280,9 @@ class FrameTracker:
         than half of that along the same way), and another moving skin
         blob touches its outline (within a quarter hand length) and moved
         with it (a blob stood where it is less the object's shift), for
-        ``switch_frames`` looked-at frames in a row. A hand paused at the
+        ``switch_frames`` looked-at frames in a row; it is one of the blobs
+        the chooser would take (:meth:`HandChooser.movers`: on ``--hand``'s
+        side, not centred in ``avoid``). A hand paused at the
         object is never left by this rule (the object does not move), nor a
         hand that carries it.
         """
@@ -295,27 +297,20 @@ class FrameTracker:
             moved = float(np.hypot(*shift))
             corners = watch.corners[None]
             if moved >= CARRY_SHIFT * reach and along < 0.5 * moved:
-                s = chooser.config.scene_step
-                x, y, w, h = hand
-                labels = chooser.labels
-                row = min(int((y + h / 2) // s), labels.shape[0] - 1)
-                col = min(int((x + w / 2) // s), labels.shape[1] - 1)
-                own = int(labels[row, col])
-                least = chooser.config.mover_hand_area * 0.6 * float(
-                    np.prod(chooser.limits.mean_size))
+                own = chooser.tracked_label(hand)
                 # the carrier moved with the object: a blob stood where it is
                 # less the object's shift, CARRY_FRAMES frames ago
                 earlier = self._blobs[-CARRY_FRAMES]
                 slack = max(0.5 * moved, 0.5 * reach)
 
                 def carries(b: Blob) -> bool:
-                    if b.label == own or b.moving < least or \
+                    if b.label == own or \
                             box_gap(np.array([b.box], float), corners)[0] > 0.25 * reach:
                         return False
                     start = b.center - shift
                     return any(np.hypot(*(e.center - start)) <= slack for e in earlier)
 
-                touching = [b for b in chooser.blobs if carries(b)]
+                touching = [b for b in chooser.movers(avoid) if carries(b)]
                 found = max(touching, key=lambda b: b.moving) if touching else None
         if found is None:
             self._carry_count = 0

@@ -365,9 +365,21 @@ class HandChooser:
         sided = [b for b in blobs if self._on_side(b)]
         return sided if sided else blobs
 
-    def _movers(self, avoid: Box | None) -> list[Blob]:
+    def movers(self, avoid: Box | None = None) -> list[Blob]:
+        """The candidate blobs whose moving skin is at least ``mover_hand_area``
+        of a hand's area (``avoid`` as in :meth:`first`)."""
         least = self.config.mover_hand_area * self._hand_area
         return [b for b in self._candidates(avoid) if b.moving >= least]
+
+    def tracked_label(self, tracked: Box) -> int:
+        """The label of the blob holding most of the skin in the tracked
+        window (frame px, grown as :meth:`choose` looks at it), -1 when none."""
+        window = self._window(tracked)
+        assert window is not None
+        x, y, w, h = window
+        counts = np.bincount(self.labels[y : y + h, x : x + w].ravel(), minlength=2)
+        counts[0] = 0
+        return int(np.argmax(counts)) if counts.any() else -1
 
     def _hand_likeness(self, blob: Blob) -> float:
         """Higher for a blob the size of a hand that does not fill its box."""
@@ -380,7 +392,7 @@ class HandChooser:
         ``avoid`` is the box of a skin-coloured object (frame px): no blob
         centred in it is taken.
         """
-        movers = self._movers(avoid)
+        movers = self.movers(avoid)
         if movers:
             return max(movers, key=lambda b: b.moving)
         candidates = self._candidates(avoid)
@@ -396,17 +408,16 @@ class HandChooser:
         ``tracked`` None). ``avoid`` as in :meth:`first`.
         """
         still = True
-        others = self._movers(avoid)
+        others = self.movers(avoid)
         if tracked is not None:
             window = self._window(tracked)
             assert window is not None
             x, y, w, h = window
             # the tracked blob: the one holding most of the window's skin;
             # another hand passing through the window does not make it move
+            tracked_label = self.tracked_label(tracked)
             labels = self.labels[y : y + h, x : x + w]
-            counts = np.bincount(labels.ravel(), minlength=2)
-            counts[0] = 0
-            own = labels == int(np.argmax(counts)) if counts.any() else labels > 0
+            own = labels == tracked_label if tracked_label >= 0 else labels > 0
             moving = self.moving[y : y + h, x : x + w] & own
             still = moving.sum() <= self.config.still_fraction * max(int(own.sum()), 1)
             # what moves must be another blob, or far in this one: a bare
@@ -415,7 +426,6 @@ class HandChooser:
             cx, cy = x + w / 2.0, y + h / 2.0
             s = self.config.scene_step
             reach = float(self.limits.mean_size.max())
-            tracked_label = int(np.argmax(counts)) if counts.any() else -1
             others = [b for b in others
                       if b.label != tracked_label
                       or np.hypot(b.moving_center[0] - cx * s, b.moving_center[1] - cy * s)
