@@ -339,6 +339,16 @@ class OtherHand:
     elbow_xy: np.ndarray
     move: str
 
+    @classmethod
+    def along(cls, path: np.ndarray, stage: Stage, angle: float, opening: float,
+              move: str) -> OtherHand:
+        """The other hand with its palm on ``path`` (px, one row per frame), its
+        forearm from below the frame, pointing at ``angle`` (rad) at the start."""
+        elbow = path[0] - np.array([np.cos(angle), np.sin(angle)]) * (
+            stage.hand_size_px + 1.2 * stage.height)
+        return cls(hand_xy=path, hand_angle=_arm_angle(path, elbow), opening=opening,
+                   elbow_xy=elbow, move=move)
+
 
 def _hold_then(path: np.ndarray, start: int, frames: int, points: np.ndarray) -> None:
     """From frame ``start``, move along a cubic Bezier ``points`` (min-jerk) over
@@ -471,7 +481,5 @@ def plan_other_hand(move: str, acting: VideoMotion, stage: Stage, table_y: float
         path[:] = first
         go = frames(first, last)
         _hold_then(path, int(rng.integers(0, max(n - go, 1))), go, bent(first, last, 0.05))
-    angle0 = -np.pi / 2 + rng.uniform(-0.5, 0.5)
-    elbow = path[0] - np.array([np.cos(angle0), np.sin(angle0)]) * (size + 1.2 * h)
-    return OtherHand(hand_xy=path, hand_angle=_arm_angle(path, elbow),
-                     opening=float(rng.uniform(0.5, 1.0)), elbow_xy=elbow, move=move)
+    angle = -np.pi / 2 + rng.uniform(-0.5, 0.5)
+    return OtherHand.along(path, stage, angle, float(rng.uniform(0.5, 1.0)), move)

@@ -16,7 +16,7 @@ import cv2
 import numpy as np
 import pytest
 
-from datasets._video_motion import MotionConfig, OtherHand, _arm_angle, plan_motion
+from datasets._video_motion import MotionConfig, OtherHand, _hold_then, plan_motion
 from datasets.session import Phase
 from datasets.synthetic_video import (
     VideoConfig,
@@ -264,13 +264,12 @@ def test_the_hand_that_moves_the_object_is_the_one_tracked(tmp_path: Path, move:
 
 
 def _eased(n: int, keys: list[tuple[int, tuple[float, float]]]) -> np.ndarray:
-    """A path through ``(frame, (x, y))`` keys, minimum-jerk between them, held outside."""
+    """A path through ``(frame, (x, y))`` keys, in straight minimum-jerk moves
+    between them (the simulator's own), held before the first and after the last."""
     path = np.tile(np.asarray(keys[0][1], float), (n, 1))
     for (f0, a), (f1, b) in itertools.pairwise(keys):
-        u = (np.arange(f0, f1) - f0) / (f1 - f0)
-        path[f0:f1] = np.asarray(a) + (10 * u**3 - 15 * u**4 + 6 * u**5)[:, None] * \
-            (np.asarray(b, float) - np.asarray(a))
-    path[keys[-1][0]:] = keys[-1][1]
+        a_, b_ = np.asarray(a, float), np.asarray(b, float)
+        _hold_then(path, f0, f1 - f0, np.array([a_, a_ + (b_ - a_) / 3, b_ - (b_ - a_) / 3, b_]))
     return path
 
 
@@ -290,11 +289,10 @@ def test_a_push_of_the_other_hand_after_the_task_does_not_rewrite_the_task(
     other = _eased(n, [(0, (590, 430)), (100, (590, 430)), (116, tuple(touch)),
                        (118, tuple(touch)), (140, tuple(touch + (-70, -10))),
                        (142, tuple(touch + (-70, -10))), (165, (590, 430))])
-    elbow = other[0] - np.array([np.cos(-np.pi / 2 + 0.2), np.sin(-np.pi / 2 + 0.2)]) * 612
     motion = replace(motion, hand_xy=motion.hand_xy[hold], hand_angle=motion.hand_angle[hold],
                      opening=motion.opening[hold], cup_xy=cup,
-                     other_hand=OtherHand(hand_xy=other, hand_angle=_arm_angle(other, elbow),
-                                          opening=0.8, elbow_xy=elbow, move="reach"))
+                     other_hand=OtherHand.along(other, stage(config), -np.pi / 2 + 0.2, 0.8,
+                                                "reach"))
     path = tmp_path / "push.mp4"
     truth = render_video(path, motion, config, np.random.default_rng(1))
     result = track_video(path, template_bgr=object_template(config))
