@@ -11,6 +11,7 @@ been followed for long, or it is lost to the template while the hand is away.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any, Protocol
 
 import cv2
@@ -56,6 +57,19 @@ MAX_SIZE_CHANGE = 0.3
 #: differs by more than this from the object's look at the last detection
 #: (grey levels; above lighting drift and noise).
 SAME_COLOUR_LEVELS = 40
+#: Skin seen at a detection is the object's own (a skin-hued part of it, the
+#: coffee in a cup) when at most this fraction of its connected skin lies
+#: beyond the outline grown by :data:`OUTLINE_SLACK` of the object's size; skin
+#: that goes on past the outline is something else (a hand or an arm over or
+#: beside it, a wrong outline around a resting hand) and is left out of the look.
+FOREIGN_OUTSIDE = 0.1
+OUTLINE_SLACK = 0.06
+#: The look's skin is examined in the object's box grown by this fraction of its
+#: size on each side (enough to see skin go on past the outline).
+LOOK_MARGIN = 0.2
+#: A look pixel left out (a hand was there): no frame pixel is within
+#: :data:`SAME_COLOUR_LEVELS` of it.
+NO_LOOK = -4 * SAME_COLOUR_LEVELS - 255
 #: While the hand is away and the object was last seen unmoved, it is followed
 #: only every this many frames: nothing else moves it.
 FAR_CHECK_EVERY = 5
@@ -78,8 +92,12 @@ class ObjectWatch:
     inliers : int, RANSAC inliers of the detection being followed
     """
 
-    def __init__(self, locator: Locator, frame_size: tuple[int, int]):
+    def __init__(self, locator: Locator, frame_size: tuple[int, int],
+                 skin: Callable[[np.ndarray], np.ndarray] | None = None):
         self.locator = locator
+        #: the skin mask (bool) of a BGR patch: when given, only the object's
+        #: own skin is in the look (:meth:`keep_own_skin`); None: the whole box
+        self.skin = skin
         self.frame_size = frame_size
         self.corners: np.ndarray | None = None
         # the template's centre as detected, moved with the outline: under
@@ -90,7 +108,8 @@ class ObjectWatch:
         self._template_zero = np.zeros(0, np.float32)  # raveled, minus its mean
         self._template_energy = 0.0  # sum of squares of _template_zero
         self._look: np.ndarray | None = None  # colour patch of the box at detection
-        self._look_origin = np.zeros(2, dtype=int)
+        self._look_offset = np.zeros(2)  # its top left less the object's centre then, px
+        self._look_clean = False  # taken while the hand was away from the object
         self._origin = np.zeros(2)  # top left of the template box, px (float)
         self._first_size = 0.0
         self._last_try = -(10**9)
@@ -142,7 +161,8 @@ class ObjectWatch:
         return self._derived_cache
 
     # ---------------------------------------------------------------- SIFT
-    def _detect(self, index: int, frame: np.ndarray) -> None:
+    def _detect(self, index: int, frame: np.ndarray, hand_near: bool = False,
+                hand: Box | None = None) -> None:
         roi = None
         box = self.box
         if box is not None:
@@ -168,6 +188,7 @@ class ObjectWatch:
         self.inliers = int(found.inliers)
         self._last_detect = self._last_good = index
         self._take_template(frame)
+        self._take_look(frame, hand_near, hand)
 
     def _take_template(self, frame: np.ndarray) -> None:
         box = self.box
@@ -183,8 +204,78 @@ class ObjectWatch:
         self._template_zero, self._template_energy = zero, float(zero @ zero)
         self._unmoved = False
         self._origin = np.array([x, y], dtype=np.float64)
-        self._look = frame[y : y + h, x : x + w].astype(np.int16)
-        self._look_origin = np.array([x, y])
+
+    def _take_look(self, frame: np.ndarray, hand_near: bool, hand: Box | None) -> None:
+        """Keep the object's colours as this detection shows them, unless a hand
+        may be in them.
+
+        A detection made while the hand is at the object (it holds it, or has
+        just let go) sees the hand over part of the box; a look taken then
+        would later zero the hand wherever it comes back to the same place
+        (:meth:`zero_object_pixels`). So a look taken while the hand was away
+        is kept, moved with the object, over one taken while it is near; and
+        when there is none yet, the pixels under the hand window are left out
+        of the look until a detection with the hand away replaces it.
+        """
+        box = self.box
+        if box is None:
+            return
+        if hand_near and self._look is not None and self._look_clean:
+            return
+        x, y, w, h = box
+        look = frame[y : y + h, x : x + w].astype(np.int16)
+        if hand_near and hand is not None:
+            hx, hy, hw, hh = hand
+            look[max(hy - y, 0) : max(hy + hh - y, 0), max(hx - x, 0) : max(hx + hw - x, 0)] = \
+                NO_LOOK
+        own = self._own_skin(frame)
+        if own is not None:
+            look[~own] = NO_LOOK
+        self._look, self._look_clean = look, not hand_near
+        self._look_offset = np.array([x, y], dtype=np.float64) - self._derived()[0]
+
+    def keep_own_skin(self, skin: Callable[[np.ndarray], np.ndarray],
+                      frame: np.ndarray) -> None:
+        """From now on keep only the object's own skin in its look (this
+        frame's look too, when it was taken from ``frame``).
+
+        For an object that is not skin-coloured as a whole: where it (or the
+        table seen in its box) is not skin it does not attract CAMShift, and
+        what is skin there in a later frame - within
+        :data:`SAME_COLOUR_LEVELS` of its colour or not, a hand's fingers over
+        a beige table - is something in front of it.
+        """
+        self.skin = skin
+        if self._look is not None and self._last_detect == self._last_try:
+            own = self._own_skin(frame)
+            if own is not None and own.shape == self._look.shape[:2]:
+                self._look[~own] = NO_LOOK
+
+    def _own_skin(self, frame: np.ndarray) -> np.ndarray | None:
+        """The pixels of the object's box that are its own skin-hued ones,
+        shape (h, w) of the box, or None when no skin model is given: skin
+        (:attr:`skin`) that does not go on past the outline
+        (:data:`FOREIGN_OUTSIDE`)."""
+        box, corners = self.box, self.corners
+        if self.skin is None or box is None or corners is None:
+            return None
+        size = max(self.size, 1.0)
+        grow = LOOK_MARGIN * size
+        x, y, w, h = box
+        rx, ry, rw, rh = clip_box((x - grow, y - grow, w + 2 * grow, h + 2 * grow),
+                                  self.frame_size)
+        skin = np.asarray(self.skin(frame[ry : ry + rh, rx : rx + rw]), dtype=np.uint8)
+        count, labels = cv2.connectedComponents(skin, connectivity=8)
+        inside = np.zeros((rh, rw), np.uint8)
+        cv2.fillConvexPoly(inside, np.round(corners - (rx, ry)).astype(np.int32), 1)
+        radius = max(1, int(round(OUTLINE_SLACK * size)))
+        grown = cv2.dilate(inside, cv2.getStructuringElement(
+            cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1)))
+        total = np.bincount(labels.ravel(), minlength=count)
+        outside = np.bincount(labels[grown == 0], minlength=count)
+        own = outside <= FOREIGN_OUTSIDE * total
+        own[0] = False  # not skin
+        return own[labels][y - ry : y - ry + h, x - rx : x - rx + w]
 
     def zero_object_pixels(self, frame: np.ndarray, prob: np.ndarray, step: int = 1) -> None:
         """Zero ``prob`` where the frame still shows the object as it looked.
@@ -204,9 +295,8 @@ class ObjectWatch:
         """
         if self._look is None or self.corners is None:
             return
-        dx, dy = np.round(self._origin).astype(int) - self._look_origin
         lh, lw = self._look.shape[:2]
-        x0, y0 = self._look_origin + (dx, dy)
+        x0, y0 = (int(v) for v in np.round(self._derived()[0] + self._look_offset))
         # the first map pixel whose frame pixel lies in the box, and the end
         mx0, my0 = -(-max(x0, 0) // step), -(-max(y0, 0) // step)
         mx1 = min(-(-min(x0 + lw, frame.shape[1]) // step), prob.shape[1])
@@ -277,11 +367,16 @@ class ObjectWatch:
         self.corners = self.corners + shift
         return float(best)
 
-    def step(self, index: int, frame: np.ndarray, hand_near: bool) -> None:
-        """Follow the object in this frame and re-detect it when due."""
+    def step(self, index: int, frame: np.ndarray, hand_near: bool,
+             hand: Box | None = None) -> None:
+        """Follow the object in this frame and re-detect it when due.
+
+        ``hand_near``: the hand is at the object (its window, ``hand``, frame
+        px, when known), so a detection now may see the hand over it.
+        """
         if self.corners is None:
             if index - self._last_try >= SEARCH_EVERY:
-                self._detect(index, frame)
+                self._detect(index, frame, hand_near, hand)
             return
         away = not hand_near
         if away and self._unmoved and index - self._last_follow < FAR_CHECK_EVERY:
@@ -296,6 +391,6 @@ class ObjectWatch:
         periodic = away and index - self._last_detect >= REDETECT_EVERY
         lost = score < FOLLOW_MIN_NCC and away
         if (periodic or lost) and index - self._last_try >= REDETECT_MIN_INTERVAL:
-            self._detect(index, frame)
+            self._detect(index, frame, hand_near, hand)
         if self.corners is not None and index - self._last_good > HOLD_FRAMES:
             self.corners, self._template, self.inliers = None, None, 0

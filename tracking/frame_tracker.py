@@ -27,7 +27,8 @@ from tracking.holt import HoltPredictor
 
 #: The object is skin-coloured when this fraction of its box is skin; then the
 #: skin map is zeroed where the frame still shows the object as it looked at its
-#: detection (a hand in front of it stays).
+#: detection (a hand in front of it stays). For any other object only its own
+#: skin-hued parts are (:meth:`tracking._object_watch.ObjectWatch.keep_own_skin`).
 SKIN_OBJECT_FRACTION = 0.2
 #: The excluded face box is grown by this fraction of its size on each side and
 #: by twice that downwards (neck).
@@ -234,6 +235,11 @@ class FrameTracker:
         self.tracks: list[FrameTrack] = []
         self._blobs: list[list[Blob]] = []
 
+    def _skin_mask(self, patch: np.ndarray) -> np.ndarray:
+        """Which pixels of a BGR patch are skin, as the tracker's map sees them."""
+        patch = cv2.transform(patch, self.chooser.gain_matrix)
+        return self.skin.back_project(patch) >= self.skin_threshold
+
     def _tracker(self, window: Box | None) -> CamshiftTracker:
         """A fresh CAMShift tracker, started at ``window`` (frame px) when given."""
         c = self.config
@@ -394,15 +400,18 @@ class FrameTracker:
         excluded = [self.face_out] if self.face_out is not None else []
         obj_center = obj_corners = None
         if watch is not None:
-            watch.step(index, frame, self.near)
+            watch.step(index, frame, self.near, self.hand_box)
             obj_center, obj_corners, object_box = watch.center, watch.corners, watch.box
             if object_box is not None and self.skin_object is None:
                 self.skin_object = _is_skin_coloured(frame, object_box, self.skin,
                                                      self.skin_threshold,
                                                      SKIN_OBJECT_FRACTION)
+                if not self.skin_object:
+                    # only its skin-hued parts are zeroed (the coffee in a cup)
+                    watch.keep_own_skin(self._skin_mask, frame)
         if index % config.hand_choice.every_frames == 0 or self.tracker.window is None:
             zero = watch.zero_object_pixels if watch is not None and obj_center is not None \
-                and self.skin_object else None
+                else None
             self.chooser.observe(frame, self.hand_box, zero)
             self._choose()
         self._blobs.append(self.chooser.blobs)
@@ -416,7 +425,7 @@ class FrameTracker:
             prob[y : y + h, x : x + w] = self.skin.back_project(patch)
         self.chooser.suppress(prob, step, self.hand_box if self.hand_box is not None
                               else self.start_box, (x, y, w, h))
-        if watch is not None and obj_center is not None and self.skin_object:
+        if watch is not None and obj_center is not None:
             watch.zero_object_pixels(frame, prob, step)
         hand = self.tracker.update(prob, excluded)
         cx, cy = (float(v) * step + self.offset for v in hand.center)

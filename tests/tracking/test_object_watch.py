@@ -8,7 +8,7 @@ import cv2
 import numpy as np
 import pytest
 
-from tracking._object_watch import ObjectWatch
+from tracking._object_watch import HOLD_FRAMES, SAME_COLOUR_LEVELS, SEARCH_EVERY, ObjectWatch
 
 SIZE = (640, 480)
 CORNERS = np.array([[301.0, 203.0], [421.0, 203.0], [421.0, 313.0], [301.0, 313.0]])
@@ -91,3 +91,77 @@ def test_the_detected_centre_is_followed_not_the_corners_mean() -> None:
     assert watch.center is not None and np.allclose(watch.center, centre)
     watch.step(1, np.roll(frame, (4, 6), axis=(0, 1)), hand_near=True)
     assert watch.center is not None and np.allclose(watch.center, centre + (6, 4), atol=1.0)
+
+
+HAND_BGR = (60, 110, 200)
+
+
+def _with_hand(frame: np.ndarray, box: tuple[int, int, int, int]) -> np.ndarray:
+    x, y, w, h = box
+    seen = frame.copy()
+    seen[y : y + h, x : x + w] = HAND_BGR
+    return seen
+
+
+def test_a_detection_while_the_hand_holds_the_object_keeps_the_hand_out_of_the_look() -> None:
+    # the hand covers the object for longer than it is held, so it is found
+    # again while the hand is on it: that detection's colours show the hand,
+    # and a look taken from them would zero the hand wherever it comes back
+    frame = _scene(6)
+    watch = _watch(frame)
+    hand = (296, 216, 140, 110)
+    held = _with_hand(frame, hand)
+    for index in range(1, HOLD_FRAMES + 3 + SEARCH_EVERY):
+        watch.step(index, held, hand_near=True)
+    assert watch.detected_at > 0  # found again with the hand on it
+    prob = np.full(SIZE[::-1], 200, np.uint8)
+    watch.zero_object_pixels(held, prob)
+    assert prob[253, 356] == 200  # the hand stays in the skin map
+    assert prob[207, 340] == 0  # the object's own pixels are zeroed
+    # with no look yet, the pixels under the hand window are left out of it
+    fresh = ObjectWatch(_FixedLocator(), SIZE)
+    fresh.step(0, held, hand_near=True, hand=hand)
+    prob = np.full(SIZE[::-1], 200, np.uint8)
+    fresh.zero_object_pixels(held, prob)
+    assert prob[253, 356] == 200 and prob[207, 340] == 0
+
+
+def test_skin_that_goes_on_past_the_outline_is_not_the_objects_own() -> None:
+    # a skin-hued part of the object (inside its outline) is zeroed where it
+    # still looks the same; skin that continues beyond the outline (a hand
+    # resting half inside a wrong outline, an arm) is not
+    frame = _scene(7)
+    frame[230:260, 320:360] = HAND_BGR  # inside the outline: the object's own
+    frame[280:400, 380:430] = HAND_BGR  # crosses the outline's lower right edge
+
+    def skin(patch: np.ndarray) -> np.ndarray:
+        return np.all(patch == HAND_BGR, axis=2)
+
+    watch = ObjectWatch(_FixedLocator(), SIZE, skin=skin)
+    watch.step(0, frame, hand_near=False)
+    prob = np.full(SIZE[::-1], 200, np.uint8)
+    watch.zero_object_pixels(frame, prob)
+    assert prob[245, 340] == 0
+    assert prob[300, 400] == 200
+
+
+def test_only_the_own_skin_of_an_object_that_is_not_skin_coloured_is_zeroed() -> None:
+    # the table seen in the object's box is near the hand's colour (within
+    # SAME_COLOUR_LEVELS) but not skin: fingers over it are not the object
+    frame = _scene(8)
+    table = (90, 130, 170)
+    frame[203:223, 301:421] = table  # a strip of beige table inside the box
+    frame[260:290, 330:370] = HAND_BGR  # a skin-hued part of the object (coffee)
+
+    def skin(patch: np.ndarray) -> np.ndarray:
+        return np.all(patch == HAND_BGR, axis=2)
+
+    watch = _watch(frame)
+    watch.keep_own_skin(skin, frame)
+    seen = frame.copy()
+    seen[205:220, 320:360] = HAND_BGR  # fingers over the table strip
+    assert np.abs(np.subtract(HAND_BGR, table)).max() <= SAME_COLOUR_LEVELS
+    prob = np.full(SIZE[::-1], 200, np.uint8)
+    watch.zero_object_pixels(seen, prob)
+    assert prob[212, 340] == 200  # the fingers stay
+    assert prob[275, 350] == 0  # the coffee is zeroed

@@ -25,6 +25,7 @@ from datasets.synthetic_video import (
     render_video,
     simulate_video,
     stage,
+    template_path,
 )
 from perception.constraints import KinematicConstraints
 from perception.skin import NoFaceFound
@@ -371,3 +372,18 @@ def test_read_ahead_raises_a_decoding_error_in_the_caller(tmp_path: Path) -> Non
             _read_ahead(Failing(), depth=2) as frames:  # type: ignore[arg-type]
         seen.extend(frames)
     assert len(seen) == 2
+
+
+def test_a_cup_found_again_while_held_keeps_the_hand_in_the_skin_map(tmp_path: Path) -> None:
+    # A skin-coloured mug (brown-mug, zeroed in the skin map where it still
+    # looks as at its detection), lifted and held past the template's hold:
+    # it is found again while the hand is on it. A look retaken then holds
+    # the hand, which is zeroed wherever it stays: at the release the window
+    # fell 31-40 px off the hand for 9 of the 13 frames (main 9892a45).
+    path = tmp_path / "mug.mp4"
+    truth = simulate_video(path, "pick-and-lift", "top", 0, 1, 33,
+                           VideoConfig(variant="brown-mug", look="drawn"))
+    result = track_video(path, template_bgr=cv2.imread(str(template_path(path))))
+    release = slice(truth.release_frame, truth.release_frame + 13)
+    error = np.hypot(*(result.camera.center[release] - truth.hand_center[release]).T)
+    assert float(np.mean(np.nan_to_num(error, nan=np.inf) <= 20.0)) >= 0.6
