@@ -150,8 +150,10 @@ def test_coarse_pass_boxes_the_cup_and_the_refined_fit_matches(cup, angle, scale
     scene = textured_scene(rng)
     affine = paste_similarity(scene, cup, angle, scale, (380.0, 260.0))
     locator = ObjectLocator(cup)
-    box = locator._coarse_box(cv2.cvtColor(scene, cv2.COLOR_BGR2GRAY),
-                              locator.template_points, locator.template_descriptors)
+    coarse_features = locator._frame_features(cv2.cvtColor(scene, cv2.COLOR_BGR2GRAY), None,
+                                              locator.config.coarse_scale)
+    box = locator._coarse_box(coarse_features, locator.template_points,
+                              locator.template_descriptors)
     assert box is not None
     x, y, w, h = box
     h_cup, w_cup = cup.shape[:2]
@@ -175,8 +177,9 @@ def test_without_a_coarse_box_the_whole_frame_is_searched(tmp_path):
     ok, frame = capture.read()
     capture.release()
     locator = ObjectLocator(object_template(), SiftConfig(coarse_min_inliers=10**6))
-    assert ok and locator._coarse_box(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY),
-                                      locator.template_points,
+    coarse_features = locator._frame_features(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY), None,
+                                              locator.config.coarse_scale)
+    assert ok and locator._coarse_box(coarse_features, locator.template_points,
                                       locator.template_descriptors) is None
     found = locator.locate(frame)
     assert found is not None and np.hypot(*(found.center - truth.object_center[0])) < 3.0
@@ -254,3 +257,23 @@ def test_an_unchanged_template_file_is_read_once(tmp_path, cup):
     second = ObjectLocator.from_image_file(path)
     assert second is not first
     assert ObjectLocator.from_image_file(path, SiftConfig(ratio=0.7)) is not second
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_small_soft_squashed_cup_is_found_by_the_enlarged_search(tmp_path, seed):
+    # a cup 78 px tall, squashed to 0.85 of its template's aspect, blurred and
+    # JPEG-compressed as a webcam shows it: too few keypoints at the frame's
+    # resolution; the small-object pass (its place proposed by the template's
+    # look, then SIFT on the box enlarged 2x) finds it
+    from datasets.synthetic_video import VideoConfig
+
+    config = VideoConfig(object_scale=0.24, object_aspect=0.85, blur_sigma=1.2, jpeg_quality=45)
+    path = np.column_stack([np.full(3, 560.0), np.full(3, 440.0)])
+    truth = render_video(tmp_path / "v.mp4", path, config, rng=np.random.default_rng(seed))
+    capture = cv2.VideoCapture(str(tmp_path / "v.mp4"))
+    ok, frame = capture.read()
+    capture.release()
+    template = object_template(config)
+    assert ok and ObjectLocator(template, SiftConfig(upscale=1.0)).locate(frame) is None
+    found = ObjectLocator(template).locate(frame)
+    assert found is not None and np.hypot(*(found.center - truth.object_center[0])) < 3.0
