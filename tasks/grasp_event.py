@@ -27,19 +27,32 @@ from datasets.session import CameraStream, Event, Phase
 #: hand sizes (square root of the window's area): a tolerance for the skin
 #: window, which misses the shaded rim of the hand.
 GAP_HAND_SIZES = 0.15
-#: Frames over which the hand's speed is measured (130 ms at 30 fps).
+#: Frames over which the hand's speed is measured (130 ms at 30 fps), before
+#: the frame and after it: the hand has slowed *and stays* slow. A tracked
+#: window jitters (it jumps ahead onto the object's rim, then lags), so a
+#: reach still 50-70 px out shows a single slow step; on the independent
+#: check's scenes the rule with the speed before the frame alone fired 7-15
+#: frames early in 9 of 56 videos.
 SPEED_FRAMES = 4
 #: The object has started to move when its centre is this many object sizes
 #: from where it stood at first sight (8 px for a 100 px mug: above the 1-2 px
 #: of following it with a template).
 OBJECT_MOVED_SIZES = 0.08
-#: The hand *arrives*: its centre (averaged over :data:`SPEED_FRAMES` frames,
-#: so that a window flickering between two blobs does not count as a move) is
-#: at least this many hand sizes from where it was first seen. A hand resting
-#: beside a small object before it moves has its window touching the object's
-#: box and is slow, yet it has not reached anything (a reach of 640 x 480
-#: webcam scenes spans 2-4 hand sizes).
-REACH_HAND_SIZES = 1.0
+#: The hand *arrives* once it has moved: its centre (averaged over
+#: :data:`SPEED_FRAMES` frames, so that a window flickering between two blobs
+#: does not count as a move) has been this many hand sizes from where it was
+#: at an earlier frame. A hand resting beside a small object before it moves
+#: has its window touching the object's box and is slow, yet it has not
+#: reached anything. A reach of 640 x 480 webcam scenes spans 1-4 hand sizes
+#: (0.85 for a cup near the start); measured from the first frame alone, a
+#: window that starts on the wrong blob never "moves".
+REACH_HAND_SIZES = 0.75
+#: When the object starts to move, the grasp is where the hand arrived at the
+#: place it moves the object from: back from the onset while the hand stays
+#: within this many hand sizes of where it was then (the scale of the hand's
+#: last approach to the rim; unbounded, a top grasp whose window overlapped
+#: the outline's box from far out went back to the start of the overlap).
+HOLD_HAND_SIZES = 0.25
 
 
 @dataclass(frozen=True)
@@ -98,22 +111,41 @@ def _speed(center: np.ndarray, k: int) -> np.ndarray:
     return speed
 
 
+def _speed_after(center: np.ndarray, k: int) -> np.ndarray:
+    """Speed over the next ``k`` frames, px/frame (inf where a position is
+    missing and in the last ``k`` frames, whose future is not seen)."""
+    n = len(center)
+    speed = np.full(n, np.inf)
+    if n > k:
+        speed[:-k] = _speed(center, k)[k:]
+    return speed
+
+
 def _reached(center: np.ndarray, hand_size: np.ndarray, k: int, sizes: float) -> np.ndarray:
-    """Whether the hand has come at least ``sizes`` hand sizes from where it was first seen."""
+    """Whether the hand has moved: from the first frame whose centre (averaged
+    over ``k`` frames) lies at least ``sizes`` hand sizes from the averaged
+    centre of an earlier frame, on."""
     n = len(center)
     reached = np.zeros(n, dtype=bool)
-    seen = np.isfinite(center).all(axis=1)
-    if n < k or not seen.any():
+    if n < k or not np.isfinite(center).all(axis=1).any():
         return reached
     # the centre averaged over k frames (NaN where one of them is missing)
     kernel = np.ones(k) / k
     mean = np.column_stack([np.convolve(center[:, i], kernel, mode="valid") for i in (0, 1)])
-    valid = np.flatnonzero(np.isfinite(mean).all(axis=1))
+    valid = np.flatnonzero(np.isfinite(mean).all(axis=1) & np.isfinite(hand_size[k - 1:]))
     if valid.size == 0:
         return reached
-    start = mean[valid[0]]
-    with np.errstate(invalid="ignore"):
-        reached[k - 1 :] = np.hypot(*(mean - start).T) >= sizes * hand_size[k - 1 :]
+    points, need = mean[valid], sizes * hand_size[k - 1:][valid]
+    # a cheap bound first: the farthest corner of the box around the earlier
+    # centres; only where it reaches far enough are the centres themselves read
+    low = np.minimum.accumulate(points, axis=0)
+    high = np.maximum.accumulate(points, axis=0)
+    far = np.hypot(np.maximum(points[:, 0] - low[:, 0], high[:, 0] - points[:, 0]),
+                   np.maximum(points[:, 1] - low[:, 1], high[:, 1] - points[:, 1]))
+    for i in np.flatnonzero(far >= need):
+        if np.hypot(*(points[:i] - points[i]).T).max() >= need[i]:
+            reached[valid[i] + k - 1:] = True
+            break
     return reached
 
 
@@ -124,8 +156,12 @@ def grasp_frame(
     """The frame where the hand arrives at the object.
 
     The first frame where the gap is closed and the hand, come from a reach,
-    has slowed; when the object starts to move before any such frame, the
-    first frame of the closed gap that leads into the move.
+    has slowed and stays slow (its speed over the :data:`SPEED_FRAMES` frames
+    before and after); when the object starts to move before any such frame,
+    the first frame, leading into the move, of the closed gap with the hand
+    within :data:`HOLD_HAND_SIZES` of where it was at the onset. The frames
+    after are read too: in a track cut just after the grasp it is found
+    :data:`SPEED_FRAMES` frames later.
 
     Parameters
     ----------
@@ -146,7 +182,9 @@ def grasp_frame(
     hand_size = np.sqrt(np.abs(box[:, 2] * box[:, 3]))
     with np.errstate(invalid="ignore"):
         closed = box_gap(box, corners) <= GAP_HAND_SIZES * hand_size
-        slow = _speed(center, SPEED_FRAMES) <= config.max_speed_hand_sizes * hand_size
+        limit = config.max_speed_hand_sizes * hand_size
+        slow = (_speed(center, SPEED_FRAMES) <= limit) & \
+            (_speed_after(center, SPEED_FRAMES) <= limit)
     closed &= _reached(center, hand_size, SPEED_FRAMES, REACH_HAND_SIZES)
     arrived = np.flatnonzero(closed & slow)
     first = int(arrived[0]) if arrived.size else None
@@ -167,9 +205,13 @@ def grasp_frame(
     onset = int(onsets[0])
     if not closed[onset]:
         return first
-    # back from the onset over the frames where the gap stayed closed
+    # back from the onset over the frames where the gap stayed closed and the
+    # hand near where it moves the object from
+    hold = HOLD_HAND_SIZES * hand_size[onset]
+    with np.errstate(invalid="ignore"):
+        near = np.hypot(*(center - center[onset]).T) <= hold
     start = onset
-    while start > 0 and closed[start - 1]:
+    while start > 0 and closed[start - 1] and near[start - 1]:
         start -= 1
     return start
 

@@ -103,3 +103,64 @@ def test_outline_size_is_the_root_of_the_area() -> None:
     square = np.array([[[0, 0], [10, 0], [10, 10], [0, 10]]], dtype=float)
     assert outline_size(square)[0] == 10.0
 
+
+
+def _from_the_right(object_side: float, held: int, moved: int = 0):
+    """A reach from the right to above an object (a top grasp seen from the
+    front); the palm then holds still and carries the object right. A large
+    object's box meets the hand window while the palm is still far out."""
+    obj = np.array([320.0, 300.0])
+    touch = obj - (0, object_side / 2)
+    start = touch + (260.0, 60.0)
+    u = np.linspace(0, 1, 40)[:, None]
+    s = u**3 * (10 - 15 * u + 6 * u**2)
+    carry = touch + np.arange(1, moved + 1)[:, None] * (4.0, 0.0)
+    center = np.vstack([start + s * (touch - start), np.repeat(touch[None], held, axis=0), carry])
+    obj_center = np.tile(obj, (len(center), 1))
+    obj_center[40 + held:] = obj + np.arange(1, moved + 1)[:, None] * (4.0, 0.0)
+    contact = int(np.argmax(np.hypot(*(center - touch).T) < 1.0))
+    return center, _square(obj_center, object_side), contact
+
+
+def test_a_reach_that_stalls_for_one_step_far_out_has_not_arrived() -> None:
+    # the tracked window jumps ahead onto the rim and lags back: one still step
+    # of four frames while the palm is 60 px out and its window already
+    # overlaps the object's box; the grasp is where it arrives and stays
+    center, corners, contact = _from_the_right(200.0, held=15)
+    stall = int(np.argmax(np.hypot(*(center - center[contact]).T) < 60.0))
+    center[stall + 1 : stall + 5] = center[stall]
+    box = np.column_stack([center - HAND / 2, np.full((len(center), 2), HAND)])
+    assert box_gap(box[stall:stall + 1], corners[stall:stall + 1])[0] == 0.0
+    found = grasp_frame(center, box, corners)
+    assert found is not None and abs(found - contact) <= 6, (found, contact)
+
+
+def test_a_short_reach_to_a_cup_near_the_start_is_a_grasp() -> None:
+    # the hand rests, then reaches less than a hand size (0.85) to a small cup
+    obj = np.array([320.0, 300.0])
+    touch = obj - (80.0 / 2 + HAND / 2 - 10, 0)
+    rest = touch - (0.85 * HAND, 0)
+    u = np.linspace(0, 1, 25)[:, None]
+    s = u**3 * (10 - 15 * u + 6 * u**2)
+    center = np.vstack([np.repeat(rest[None], 30, axis=0), rest + s * (touch - rest),
+                        np.repeat(touch[None], 15, axis=0)])
+    n = len(center)
+    box = np.column_stack([center - HAND / 2, np.full((n, 2), HAND)])
+    corners = _square(np.tile(obj, (n, 1)), 80.0)
+    contact = 30 + int(np.argmax(np.hypot(*(center[30:] - touch).T) < 1.0))
+    found = grasp_frame(center, box, corners)
+    assert found is not None and abs(found - contact) <= 6, (found, contact)
+
+
+def test_the_grasp_before_a_move_is_where_the_hand_arrived_not_where_boxes_first_met() -> None:
+    # the window overlaps the outline's box from far out; the hand never stops
+    # (it carries the object off at once), so the grasp comes from the
+    # object's move: back from its onset only over the frames where the hand
+    # was near where it moved the object from, not to where the boxes met
+    center, corners, contact = _from_the_right(200.0, held=0, moved=15)
+    box = np.column_stack([center - HAND / 2, np.full((len(center), 2), HAND)])
+    strict = GraspConfig(max_speed_hand_sizes=1e-6)
+    overlap = int(np.argmax(box_gap(box, corners) == 0.0))
+    assert contact - overlap > 10
+    found = grasp_frame(center, box, corners, strict)
+    assert found is not None and abs(found - contact) <= 6, (found, contact, overlap)
