@@ -85,6 +85,11 @@ SMALL_TEMPLATE_SCALES = (0.8, 1.0, 1.25)
 #: videos within 45 frames, none wrong), against 14 with the template at
 #: ``template_sides_px`` (the first-pass sizes) and 11 at 1x.
 SMALL_TEMPLATE_BLUR_PX = (0.0, 1.5, 2.5)
+#: A searched ``roi`` (a re-detection: the object's last box grown by a
+#: quarter of its size each side) gets the small-object pass only when at
+#: most this many times the largest small object: a larger object's failed
+#: re-detection (the hand over it) would pay the enlarged search for nothing.
+SMALL_ROI_SIDES = 1.5
 #: Lowe's ratio in the small-object pass: in the proposed box there are few
 #: keypoints to confuse a match with (0.75 finds 11 of 32 detections on
 #: frames of 70-88 px turned cups, 0.8 16, none wrong).
@@ -420,7 +425,7 @@ class ObjectLocator:
         scale = self.config.upscale
         if scale <= 1.0:
             return None
-        if roi is not None and max(roi[2], roi[3]) > (1 + 2 * PROPOSE_MARGIN) * SMALL_SIDES_PX[1]:
+        if roi is not None and max(roi[2], roi[3]) > SMALL_ROI_SIDES * SMALL_SIDES_PX[1]:
             return None  # a box this large holds no small object
         proposal = self._propose(grey, roi)
         if proposal is None:
