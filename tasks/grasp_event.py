@@ -27,13 +27,19 @@ from datasets.session import CameraStream, Event, Phase
 #: hand sizes (square root of the window's area): a tolerance for the skin
 #: window, which misses the shaded rim of the hand.
 GAP_HAND_SIZES = 0.15
-#: Frames over which the hand's speed is measured (130 ms at 30 fps), before
-#: the frame and after it: the hand has slowed *and stays* slow. A tracked
-#: window jitters (it jumps ahead onto the object's rim, then lags), so a
-#: reach still 50-70 px out shows a single slow step; on the independent
-#: check's scenes the rule with the speed before the frame alone fired 7-15
-#: frames early in 9 of 56 videos.
+#: Frames over which the hand's speed is measured (130 ms at 30 fps).
 SPEED_FRAMES = 4
+#: The hand has slowed *and stays* slow: its speed over this many frames
+#: after the frame is below :data:`SETTLE_SPEED_FACTOR` times the slow
+#: threshold too. A tracked window jitters (it jumps ahead onto the object's
+#: rim, then lags), so a reach still 50-70 px out shows one slow step; on the
+#: independent check's scenes the speed before the frame alone fired 7-15
+#: frames early in 9 of 56 videos.
+SETTLE_FRAMES = 3
+#: Looser than the slow threshold: a window that flickers between two blobs
+#: while the hand holds still steps 3-5 px a frame (4 frames and 1x cost
+#: 2 of 204 grasps on the simulator's scenes, seeds 21/33/45, against 0).
+SETTLE_SPEED_FACTOR = 1.5
 #: The object has started to move when its centre is this many object sizes
 #: from where it stood at first sight (8 px for a 100 px mug: above the 1-2 px
 #: of following it with a template).
@@ -157,11 +163,11 @@ def grasp_frame(
 
     The first frame where the gap is closed and the hand, come from a reach,
     has slowed and stays slow (its speed over the :data:`SPEED_FRAMES` frames
-    before and after); when the object starts to move before any such frame,
-    the first frame, leading into the move, of the closed gap with the hand
-    within :data:`HOLD_HAND_SIZES` of where it was at the onset. The frames
-    after are read too: in a track cut just after the grasp it is found
-    :data:`SPEED_FRAMES` frames later.
+    before, and over the :data:`SETTLE_FRAMES` after); when the object starts
+    to move before any such frame, the first frame, leading into the move, of
+    the closed gap with the hand within :data:`HOLD_HAND_SIZES` of where it
+    was at the onset. The frames after are read too: in a track cut just
+    after the grasp it is found :data:`SETTLE_FRAMES` frames later.
 
     Parameters
     ----------
@@ -184,7 +190,7 @@ def grasp_frame(
         closed = box_gap(box, corners) <= GAP_HAND_SIZES * hand_size
         limit = config.max_speed_hand_sizes * hand_size
         slow = (_speed(center, SPEED_FRAMES) <= limit) & \
-            (_speed_after(center, SPEED_FRAMES) <= limit)
+            (_speed_after(center, SETTLE_FRAMES) <= SETTLE_SPEED_FACTOR * limit)
     closed &= _reached(center, hand_size, SPEED_FRAMES, REACH_HAND_SIZES)
     arrived = np.flatnonzero(closed & slow)
     first = int(arrived[0]) if arrived.size else None
