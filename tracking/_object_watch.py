@@ -110,6 +110,8 @@ class ObjectWatch:
         self._look: np.ndarray | None = None  # colour patch of the box at detection
         self._look_offset = np.zeros(2)  # its top left less the object's centre then, px
         self._look_clean = False  # taken while the hand was away from the object
+        #: (x0, y0, x1, y1) in the look of its pixels that can match, or None
+        self._look_span: tuple[int, int, int, int] | None = None
         self._origin = np.zeros(2)  # top left of the template box, px (float)
         self._first_size = 0.0
         self._last_try = -(10**9)
@@ -233,6 +235,7 @@ class ObjectWatch:
             look[~own] = NO_LOOK
         self._look, self._look_clean = look, not hand_near
         self._look_offset = np.array([x, y], dtype=np.float64) - self._derived()[0]
+        self._look_changed()
 
     def keep_own_skin(self, skin: Callable[[np.ndarray], np.ndarray],
                       frame: np.ndarray) -> None:
@@ -250,6 +253,7 @@ class ObjectWatch:
             own = self._own_skin(frame)
             if own is not None and own.shape == self._look.shape[:2]:
                 self._look[~own] = NO_LOOK
+                self._look_changed()
 
     def _own_skin(self, frame: np.ndarray) -> np.ndarray | None:
         """The pixels of the object's box that are its own skin-hued ones,
@@ -277,7 +281,19 @@ class ObjectWatch:
         own[0] = False  # not skin
         return own[labels][y - ry : y - ry + h, x - rx : x - rx + w]
 
-    def zero_object_pixels(self, frame: np.ndarray, prob: np.ndarray, step: int = 1) -> None:
+    def _look_changed(self) -> None:
+        """Note the part of the look that can still match (not :data:`NO_LOOK`)."""
+        look = self._look
+        self._look_span = None
+        if look is None:
+            return
+        rows = np.flatnonzero((look[..., 0] != NO_LOOK).any(axis=1))
+        if rows.size:
+            cols = np.flatnonzero((look[rows[0] : rows[-1] + 1, :, 0] != NO_LOOK).any(axis=0))
+            self._look_span = (int(cols[0]), int(rows[0]), int(cols[-1]) + 1, int(rows[-1]) + 1)
+
+    def zero_object_pixels(self, frame: np.ndarray, prob: np.ndarray, step: int = 1,
+                           within: Box | None = None) -> None:
         """Zero ``prob`` where the frame still shows the object as it looked.
 
         For a skin-coloured object: its own pixels must not attract CAMShift,
@@ -292,15 +308,25 @@ class ObjectWatch:
         step : int
             Pixel (i, j) of ``prob`` stands for pixel (step i, step j) of the
             frame, which alone is compared (a map at 1 / step resolution).
+        within : (x, y, w, h) of ``prob``'s pixels, or None
+            Only this part of the map is looked at (where it is zero
+            already, e.g. outside the tracker's search region, there is
+            nothing to zero).
         """
-        if self._look is None or self.corners is None:
+        span = self._look_span
+        if self._look is None or self.corners is None or span is None:
             return
-        lh, lw = self._look.shape[:2]
         x0, y0 = (int(v) for v in np.round(self._derived()[0] + self._look_offset))
-        # the first map pixel whose frame pixel lies in the box, and the end
-        mx0, my0 = -(-max(x0, 0) // step), -(-max(y0, 0) // step)
-        mx1 = min(-(-min(x0 + lw, frame.shape[1]) // step), prob.shape[1])
-        my1 = min(-(-min(y0 + lh, frame.shape[0]) // step), prob.shape[0])
+        # the part of the look that can match, in frame px
+        sx0, sy0, sx1, sy1 = x0 + span[0], y0 + span[1], x0 + span[2], y0 + span[3]
+        # the first map pixel whose frame pixel lies in it, and the end
+        mx0, my0 = -(-max(sx0, 0) // step), -(-max(sy0, 0) // step)
+        mx1 = min(-(-min(sx1, frame.shape[1]) // step), prob.shape[1])
+        my1 = min(-(-min(sy1, frame.shape[0]) // step), prob.shape[0])
+        if within is not None:
+            wx, wy, ww, wh = within
+            mx0, my0 = max(mx0, wx), max(my0, wy)
+            mx1, my1 = min(mx1, wx + ww), min(my1, wy + wh)
         if mx1 <= mx0 or my1 <= my0:
             return
         fx0, fy0, fx1, fy1 = mx0 * step, my0 * step, mx1 * step, my1 * step

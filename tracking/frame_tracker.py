@@ -426,7 +426,7 @@ class FrameTracker:
         self.chooser.suppress(prob, step, self.hand_box if self.hand_box is not None
                               else self.start_box, (x, y, w, h))
         if watch is not None and obj_center is not None:
-            watch.zero_object_pixels(frame, prob, step)
+            watch.zero_object_pixels(frame, prob, step, (x, y, w, h))
         hand = self.tracker.update(prob, excluded)
         cx, cy = (float(v) * step + self.offset for v in hand.center)
         center = None if hand.lost else (cx, cy)
