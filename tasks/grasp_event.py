@@ -155,6 +155,28 @@ def _reached(center: np.ndarray, hand_size: np.ndarray, k: int, sizes: float) ->
     return reached
 
 
+def _last_approach(center: np.ndarray, object_center: np.ndarray, hand_size: np.ndarray,
+                   arrived: np.ndarray, first: int, onset: int) -> int:
+    """Of the arrivals before the object's move, the last that brought the hand
+    :data:`REACH_HAND_SIZES` closer to the object than the one taken.
+
+    A hand that enters the frame and rests beside the cup, its window touching
+    the cup's box, has arrived by the test; when it then moves on, closer to
+    the cup, before the cup moves, the rest was not the grasp (on the
+    independent check's scenes a 1-2 s rest beside the cup fired 60-75 frames
+    early). Closer to the object, not merely elsewhere: the object's move is
+    seen late under a top grasp, and the hand set down at the place is
+    farther from the outline still held where it was.
+    """
+    chosen = first
+    with np.errstate(invalid="ignore"):
+        distance = np.hypot(*(center - object_center).T)
+    for frame in arrived[(arrived > first) & (arrived <= onset)]:
+        if distance[frame] <= distance[chosen] - REACH_HAND_SIZES * hand_size[frame]:
+            chosen = int(frame)
+    return chosen
+
+
 def grasp_frame(
     hand_center: np.ndarray, hand_box: np.ndarray, object_corners: np.ndarray,
     config: GraspConfig = GraspConfig(),
@@ -163,7 +185,9 @@ def grasp_frame(
 
     The first frame where the gap is closed and the hand, come from a reach,
     has slowed and stays slow (its speed over the :data:`SPEED_FRAMES` frames
-    before, and over the :data:`SETTLE_FRAMES` after); when the object starts
+    before, and over the :data:`SETTLE_FRAMES` after), or a later one before
+    the object moves if the hand came closer to it from there (a rest beside
+    the object is no grasp: :func:`_last_approach`); when the object starts
     to move before any such frame, the first frame, leading into the move, of
     the closed gap with the hand within :data:`HOLD_HAND_SIZES` of where it
     was at the onset. The frames after are read too: in a track cut just
@@ -206,7 +230,9 @@ def grasp_frame(
         moved = np.hypot(*(object_center - object_center[seen[0]]).T) \
             > OBJECT_MOVED_SIZES * size
     onsets = np.flatnonzero(moved)
-    if onsets.size == 0 or (first is not None and first <= onsets[0]):
+    if onsets.size and first is not None and first <= onsets[0]:
+        return _last_approach(center, object_center, hand_size, arrived, first, int(onsets[0]))
+    if onsets.size == 0:
         return first
     onset = int(onsets[0])
     if not closed[onset]:

@@ -164,3 +164,28 @@ def test_the_grasp_before_a_move_is_where_the_hand_arrived_not_where_boxes_first
     assert contact - overlap > 10
     found = grasp_frame(center, box, corners, strict)
     assert found is not None and abs(found - contact) <= 6, (found, contact, overlap)
+
+
+def test_a_rest_beside_the_object_before_the_reach_to_it_is_not_the_grasp() -> None:
+    # the hand enters from the frame's edge and rests beside the cup (its
+    # window touching the cup's box) for 40 frames, then reaches on to the
+    # cup, holds it and carries it off: the grasp is the second arrival
+    side = 140.0
+    obj = np.array([320.0, 300.0])
+    rest = obj + (-side / 2 - HAND / 2 + 5, side / 2 + HAND / 2 - 5)  # below left
+    touch = obj - (0, side / 2 + HAND / 2 - 25)  # on top
+    edge = rest - (200.0, 0)
+    u = np.linspace(0, 1, 25)[:, None]
+    s = u**3 * (10 - 15 * u + 6 * u**2)
+    carry = touch + np.arange(1, 16)[:, None] * (0.0, -4.0)
+    center = np.vstack([edge + s * (rest - edge), np.repeat(rest[None], 40, axis=0),
+                        rest + s * (touch - rest), np.repeat(touch[None], 10, axis=0), carry])
+    n = len(center)
+    box = np.column_stack([center - HAND / 2, np.full((n, 2), HAND)])
+    obj_center = np.tile(obj, (n, 1))
+    obj_center[n - 15:] = obj + np.arange(1, 16)[:, None] * (0.0, -4.0)
+    corners = _square(obj_center, side)
+    contact = 65 + int(np.argmax(np.hypot(*(center[65:] - touch).T) < 1.0))
+    assert box_gap(box[30:31], corners[30:31])[0] == 0.0  # touching while it rests
+    found = grasp_frame(center, box, corners)
+    assert found is not None and abs(found - contact) <= 6, (found, contact)
