@@ -149,7 +149,9 @@ def _reached(center: np.ndarray, hand_size: np.ndarray, k: int, sizes: float) ->
     far = np.hypot(np.maximum(points[:, 0] - low[:, 0], high[:, 0] - points[:, 0]),
                    np.maximum(points[:, 1] - low[:, 1], high[:, 1] - points[:, 1]))
     for i in np.flatnonzero(far >= need):
-        if np.hypot(*(points[:i] - points[i]).T).max() >= need[i]:
+        # i > 0: the first centre has no earlier one (far and, for a window
+        # of zero width or height, need are 0 there)
+        if i and np.hypot(*(points[:i] - points[i]).T).max() >= need[i]:
             reached[valid[i] + k - 1:] = True
             break
     return reached

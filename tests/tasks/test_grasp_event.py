@@ -189,3 +189,12 @@ def test_a_rest_beside_the_object_before_the_reach_to_it_is_not_the_grasp() -> N
     assert box_gap(box[30:31], corners[30:31])[0] == 0.0  # touching while it rests
     found = grasp_frame(center, box, corners)
     assert found is not None and abs(found - contact) <= 6, (found, contact)
+
+
+def test_a_window_of_zero_width_does_not_break_the_reach_test() -> None:
+    # a camera session's hand box may be degenerate (w or h 0): its hand size
+    # is 0, so "moved 0.75 hand sizes" holds at the first frame, which has no
+    # earlier frame to compare with
+    center, box, corners, _ = _approach(80.0, "side")
+    box[:, 2] = 0.0
+    grasp_frame(center, box, corners)  # no ValueError
