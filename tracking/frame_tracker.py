@@ -22,7 +22,7 @@ from tasks.grasp_event import GraspConfig, box_gap
 from tracking._object_watch import ObjectWatch
 from tracking.camshift import MAX_BRIDGE_FRAMES, CamshiftConfig, CamshiftTracker, Predictor
 from tracking.errors import VideoError
-from tracking.hand_choice import Blob, HandChoiceConfig, HandChooser
+from tracking.hand_choice import Blob, HandChoiceConfig, HandChooser, Streak
 from tracking.holt import HoltPredictor
 
 #: The object is skin-coloured when this fraction of its box is skin; then the
@@ -230,15 +230,20 @@ class FrameTracker:
         self.hand_box: Box | None = None  # the hand window, frame px (None when lost)
         self.start_box: Box | None = None  # where the tracker was last started, frame px
         self.tracker = self._tracker(None)
-        self._carry_count = 0  # looked-at frames in a row another blob carried the object
+        #: looked-at frames in a row another blob carried the object
+        self._carry = Streak(config.hand_choice.switch_frames)
         #: every frame's tracks so far; :meth:`_backfill` may correct earlier ones
         self.tracks: list[FrameTrack] = []
         self._blobs: list[list[Blob]] = []
 
+    def _skin_map(self, patch: np.ndarray) -> np.ndarray:
+        """The skin map of a BGR patch as the tracker sees it: the chooser's
+        colour gains applied, then the skin model's back-projection (uint8)."""
+        return self.skin.back_project(cv2.transform(patch, self.chooser.gain_matrix))
+
     def _skin_mask(self, patch: np.ndarray) -> np.ndarray:
         """Which pixels of a BGR patch are skin, as the tracker's map sees them."""
-        patch = cv2.transform(patch, self.chooser.gain_matrix)
-        return self.skin.back_project(patch) >= self.skin_threshold
+        return self._skin_map(patch) >= self.skin_threshold
 
     def _tracker(self, window: Box | None) -> CamshiftTracker:
         """A fresh CAMShift tracker, started at ``window`` (frame px) when given."""
@@ -318,14 +323,7 @@ class FrameTracker:
 
                 touching = [b for b in chooser.movers(avoid) if carries(b)]
                 found = max(touching, key=lambda b: b.moving) if touching else None
-        if found is None:
-            self._carry_count = 0
-            return None
-        self._carry_count += 1
-        if self._carry_count < chooser.config.switch_frames:
-            return None
-        self._carry_count = 0
-        return found
+        return found if self._carry.held(found is not None) else None
 
     def _object_way(self, j: int) -> tuple[np.ndarray, float]:
         """How far the object moved over the :data:`CARRY_FRAMES` frames to
@@ -421,8 +419,7 @@ class FrameTracker:
             patch = frame[y * step : (y + h) * step, x * step : (x + w) * step]
             if step > 1:
                 patch = cv2.resize(patch, (w, h), interpolation=cv2.INTER_AREA)
-            patch = cv2.transform(patch, self.chooser.gain_matrix)
-            prob[y : y + h, x : x + w] = self.skin.back_project(patch)
+            prob[y : y + h, x : x + w] = self._skin_map(patch)
         self.chooser.suppress(prob, step, self.hand_box if self.hand_box is not None
                               else self.start_box, (x, y, w, h))
         if watch is not None and obj_center is not None:

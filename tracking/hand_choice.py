@@ -131,6 +131,24 @@ class Blob:
     label: int = 0
 
 
+class Streak:
+    """Counts the looked-at frames in a row on which a condition held, and
+    says when it has held for ``frames`` of them (then starts again)."""
+
+    def __init__(self, frames: int):
+        self.frames = frames
+        self.count = 0
+
+    def held(self, now: bool) -> bool:
+        """Count this frame (``now``: the condition holds); True on the
+        ``frames``-th frame in a row."""
+        self.count = self.count + 1 if now else 0
+        if self.count < self.frames:
+            return False
+        self.count = 0
+        return True
+
+
 class HandChooser:
     """The whole-frame view that tells the acting hand from resting skin.
 
@@ -172,7 +190,7 @@ class HandChooser:
         self._label_count = 1  # labels' values are below it
         self._skin = np.zeros_like(self.moving)  # skin_map >= skin_threshold
         self._resting = np.zeros_like(self.moving)  # resting skin (see suppress)
-        self._switch_count = 0
+        self._switch = Streak(config.switch_frames)  # another blob moved, the tracked one still
         self._kernel = np.ones((3, 3), np.uint8)
         self._hand_area = float(np.prod(limits.mean_size)) * 0.6  # a hand fills ~60 % of its box
 
@@ -430,11 +448,6 @@ class HandChooser:
                       if b.label != tracked_label
                       or np.hypot(b.moving_center[0] - cx * s, b.moving_center[1] - cy * s)
                       > reach]
-        if not (still and others):
-            self._switch_count = 0
+        if not self._switch.held(still and bool(others)):
             return None
-        self._switch_count += 1
-        if self._switch_count < self.config.switch_frames:
-            return None
-        self._switch_count = 0
         return max(others, key=lambda b: b.moving)
