@@ -98,9 +98,21 @@ SMALL_RATIO = 0.8
 #: of the template's border by more than this (a photograph on a plain ground).
 BACKGROUND_LEVELS = 12
 
+
 def _small_sides() -> np.ndarray:
     """The small-object pass's sizes of the object's longer side in the frame, px."""
     return np.geomspace(*SMALL_SIDES_PX, SMALL_SIZES)
+
+
+def _crop(grey: np.ndarray, roi: tuple[int, int, int, int] | None
+          ) -> tuple[np.ndarray, int, int]:
+    """The part of ``grey`` inside ``roi`` (x, y, w, h, px; None: all of it),
+    clipped to the frame, and its top left corner in the frame."""
+    if roi is None:
+        return grey, 0, 0
+    x, y, w, h = (int(v) for v in roi)
+    x0, y0 = max(x, 0), max(y, 0)
+    return grey[y0:min(y + h, grey.shape[0]), x0:min(x + w, grey.shape[1])], x0, y0
 
 
 #: A frame's SIFT keypoints: their positions in full-frame px (n, 2) and
@@ -446,11 +458,7 @@ class ObjectLocator:
         """Where, in the frame or in ``roi``, a small object most looks like the
         template (plain or mirrored): the box grown by :data:`PROPOSE_MARGIN`,
         px, and which of the small sizes fits it; None in a region too small."""
-        x0 = y0 = 0
-        if roi is not None:
-            x, y, w, h = (int(v) for v in roi)
-            x0, y0 = max(x, 0), max(y, 0)
-            grey = grey[y0:min(y + h, grey.shape[0]), x0:min(x + w, grey.shape[1])]
+        grey, x0, y0 = _crop(grey, roi)
         s = PROPOSE_SCALE
         if min(grey.shape) * s < 4:
             return None
@@ -521,13 +529,9 @@ class ObjectLocator:
                         scale: float) -> _Features:
         """SIFT keypoints of the frame, or of ``roi``, resized by ``scale``: their
         positions in full-frame px (n, 2) float32 and descriptors, or None."""
-        x0 = y0 = 0
-        if roi is not None:
-            x, y, w, h = (int(v) for v in roi)
-            x0, y0 = max(x, 0), max(y, 0)
-            grey = grey[y0:min(y + h, grey.shape[0]), x0:min(x + w, grey.shape[1])]
-            if grey.size == 0:
-                return None
+        grey, x0, y0 = _crop(grey, roi)
+        if grey.size == 0:
+            return None
         if scale != 1.0:
             grey = cv2.resize(grey, None, fx=scale, fy=scale,
                               interpolation=cv2.INTER_AREA if scale < 1 else cv2.INTER_CUBIC)
