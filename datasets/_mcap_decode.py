@@ -239,6 +239,10 @@ def decode_hand_tracks(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Centre (n, 2), box (n, 4), predicted (n, 2) and lost (n,) from HandTrack messages."""
     records = _records(blobs, _HandTrack, "center, box, predicted and lost")
+    for i, record in enumerate(records):
+        box = record.box
+        if box is not None and any(v is not None and v < 0 for v in (box.w, box.h)):
+            raise MessageShapeError(i, f"a box of width and height >= 0, found {box.w} x {box.h}")
     n = len(records)
     return (_floats(chain.from_iterable(_xy(r.center) for r in records), (n, 2)),
             _floats(chain.from_iterable(_xy(r.box, "xywh") for r in records), (n, 4)),

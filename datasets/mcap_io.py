@@ -317,11 +317,14 @@ def _tactile(contents: _Contents) -> TactileStream:
 
 
 def _camera(contents: _Contents) -> CameraStream:
+    size = contents.channel("/camera/hand", "image_size")
     try:
-        width, height = (int(v) for v in contents.channel("/camera/hand", "image_size").split(","))
+        width, height = (int(v) for v in size.split(","))
     except ValueError:
+        width = height = -1
+    if width < 0 or height < 0:
         raise SessionFormatError(contents.path, "/camera/hand.metadata.image_size",
-                                 "'w,h'") from None
+                                 f"'w,h', two integers >= 0, found {size!r}")
     hand = contents.messages.get("/camera/hand", ([], []))[1]
     objects = contents.messages.get("/camera/object", ([], []))[1]
     if len(objects) != len(hand):

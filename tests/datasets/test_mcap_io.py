@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -439,3 +440,26 @@ def test_files_from_other_writer_settings_read_the_same(
             if hasattr(getattr(ours, key), field):
                 assert _bits_equal(np.asarray(getattr(getattr(back, key), field), dtype=float),
                                    np.asarray(getattr(getattr(ours, key), field), dtype=float))
+
+
+@pytest.mark.parametrize(
+    ("box_w", "image_size", "message"),
+    [
+        (-5.0, (640, 480), r"'/camera/hand message 0': expected a prehension\.HandTrack "
+                           r"\(a box of width and height >= 0, found -5\.0 x "),
+        (5.0, (-640, 480), r"'/camera/hand\.metadata\.image_size': expected 'w,h', "
+                           r"two integers >= 0, found '-640,480'"),
+    ],
+)
+def test_camera_window_or_image_of_negative_size_is_refused(
+    tmp_path: Path, box_w: float, image_size: tuple[int, int], message: str
+) -> None:
+    session = make_session(camera=True)
+    assert session.camera is not None
+    box = session.camera.box.copy()
+    box[:, 2] = box_w  # the writer keeps what it is given; the reader judges it
+    camera = dataclasses.replace(session.camera, box=box, image_size=image_size)
+    path = tmp_path / "m.mcap"
+    write_session_mcap(dataclasses.replace(session, camera=camera), path)
+    with pytest.raises(DatasetError, match=r"m\.mcap: field " + message):
+        read_session_mcap(path)
