@@ -12,7 +12,10 @@ Renders labelled 640 x 480, 30 fps trials with :mod:`datasets.synthetic_video`
   :func:`datasets.synthetic_video.draw_scene`; and ``moving-hand``, the
   other hand moving in view: reaching for something else, drifting, moving
   while the acting hand pauses at the object, crossing between the start and
-  the object, three videos each), every video with a look of
+  the object, three videos each; and ``clutter``, static skin-hued wood,
+  cardboard and warm posters at drawn places, half the time with the hand
+  entering from off-frame: a frame without the hand in view is right when
+  the track reports none), every video with a look of
   its own (``look="drawn"``: its own cup or box, whose template the locator
   gets, skin tone, hand size, clothes, table, wall and light; the 56 videos
   before ``moving-hand`` also tabled by object and skin tone): precision@20 px of the hand
@@ -49,6 +52,7 @@ import numpy as np
 
 from datasets._video_motion import OTHER_HAND_MOVES, MotionConfig
 from datasets.synthetic_video import (
+    CLUTTER,
     MOVING_HAND,
     VideoConfig,
     VideoTruth,
@@ -80,6 +84,10 @@ MOVING = [(s, task, grasp, OTHER_HAND_MOVES[(s + k) % len(OTHER_HAND_MOVES)])
           for s in range(3)
           for k, (task, grasp) in enumerate((t, g) for t in ("pick-and-place", "pick-and-lift")
                                             for g in ("top", "side"))]
+#: Static skin-hued clutter and a hand that may enter from off-frame (after the
+#: moving hand, which it leaves as it was): every task x grasp for three subjects.
+CLUTTERED = [(s, task, grasp) for s in range(3) for task in ("pick-and-place", "pick-and-lift")
+             for grasp in ("top", "side")]
 
 
 def best_of(fn: Callable[[], object], repeats: int = REPEATS) -> float:
@@ -121,9 +129,16 @@ def decode_only(path: Path) -> int:
 
 
 def scores(result: TrackResult, truth: VideoTruth) -> tuple[float, float, int | None]:
-    """precision@20 px, median object error px (inf: never found), grasp frame error."""
+    """precision@20 px, median object error px (inf: never found), grasp frame error.
+
+    A frame without the hand in view (it has not come in yet) is right when
+    the track reports no hand there, and wrong when it reports one.
+    """
     hand = np.hypot(*(result.camera.center - truth.hand_center).T)
-    precision = float(np.mean(np.nan_to_num(hand, nan=np.inf) <= 20.0))
+    away = ~np.isfinite(truth.hand_center).all(axis=1)
+    none = ~np.isfinite(result.camera.center).all(axis=1)
+    hit = np.where(away, none, np.nan_to_num(hand, nan=np.inf) <= 20.0)
+    precision = float(np.mean(hit))
     obj = np.hypot(*(result.camera.object_center - truth.object_center).T)
     error = float(np.nanmedian(obj)) if np.isfinite(obj).any() else float("inf")
     grasp = None if result.grasp_frame is None else result.grasp_frame - truth.grasp_frame
@@ -165,6 +180,11 @@ def render_accuracy_videos(folder: Path, look: str = "drawn",
                                VideoConfig(variant=MOVING_HAND, look=look,
                                            second_hand_move=move))
         videos.append((MOVING_HAND, path, truth))
+    for subject, task, grasp in CLUTTERED:
+        path = folder / f"{CLUTTER}_{subject}_{task}_{grasp}.mp4"
+        truth = simulate_video(path, task, grasp, subject, 1, seed,
+                               VideoConfig(variant=CLUTTER, look=look))
+        videos.append((CLUTTER, path, truth))
     return videos
 
 
@@ -186,8 +206,8 @@ def accuracy(videos: list[tuple[str, Path, VideoTruth]]) -> None:
         result = track_video(path, template_bgr=template_for(path, truth))
         score = scores(result, truth)
         by_variant.setdefault(variant, []).append(score)
-        if variant == MOVING_HAND:
-            continue  # the table by look stays that of the 56 videos before it
+        if variant in (MOVING_HAND, CLUTTER):
+            continue  # the table by look stays that of the 56 videos before them
         for group in look_group(truth):
             by_look.setdefault(group, []).append(score)
     rows_of = list(by_variant.items()) + [("", [])] + sorted(by_look.items())
@@ -328,7 +348,8 @@ def main(parts: tuple[str, ...] = ("process", "speed", "accuracy", "predictors")
             accuracy(videos)
             print()
         if "predictors" in parts:
-            predictors([v for v in videos if v[0] not in ("hard", "webcam", MOVING_HAND)])
+            predictors([v for v in videos if v[0] not in ("hard", "webcam", MOVING_HAND,
+                                                           CLUTTER)])
 
 
 if __name__ == "__main__":

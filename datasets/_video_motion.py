@@ -50,6 +50,10 @@ class MotionConfig:
     still_s, reach_s, load_s, transport_s, lift_s, hold_s, release_s, withdraw_s : float
         Nominal phase durations, s (0.3, 1.1, 0.25, 0.9, 0.6, 0.25, 0.25, 0.9);
         ``lift_s`` is each of the way up and the way down.
+    offscreen_s, enter_s : float
+        A hand that enters from off-frame: it is out of view for ``offscreen_s``,
+        then comes in along its forearm to where it rests over ``enter_s``
+        (0, 0: in view from the first frame). Both before ``still_s``.
     """
 
     still_s: float = 0.3
@@ -60,6 +64,8 @@ class MotionConfig:
     hold_s: float = 0.25
     release_s: float = 0.25
     withdraw_s: float = 0.9
+    offscreen_s: float = 0.0
+    enter_s: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -165,6 +171,20 @@ def _elbow(rest: np.ndarray, stage: Stage) -> np.ndarray:
     if stage.entry == "left":
         return np.array([-0.3 * stage.width, rest[1] + 0.12 * stage.height])
     return np.array([rest[0] - 0.06 * stage.width, stage.height * 1.35])
+
+
+def _off_frame(rest: np.ndarray, elbow: np.ndarray, stage: Stage) -> np.ndarray:
+    """Where a hand entering from off-frame is before it comes in: on the way
+    from its rest position to its elbow, far enough out that neither the palm
+    nor the fingers (which point into the frame) show."""
+    way = (elbow - rest) / max(float(np.hypot(*(elbow - rest))), 1.0)
+    margin = 3.5 * stage.hand_size_px
+    # how far along the way each edge is crossed by the margin
+    reach = [(-margin - rest[0]) / way[0] if way[0] < 0 else np.inf,
+             (stage.width + margin - rest[0]) / way[0] if way[0] > 0 else np.inf,
+             (-margin - rest[1]) / way[1] if way[1] < 0 else np.inf,
+             (stage.height + margin - rest[1]) / way[1] if way[1] > 0 else np.inf]
+    return rest + way * float(min(reach))
 
 
 def _rest(person: np.random.Generator, stage: Stage) -> np.ndarray:
@@ -303,6 +323,20 @@ def plan_motion(task: str, grasp: str, subject_index: int, trial: int, seed: int
     held = slice(grasp_frame, release_frame)
     cup_xy[held] = cup + hand_xy[held] - hand_xy[grasp_frame]
     cup_xy[release_frame:] = cup_xy[release_frame - 1]
+    if m.offscreen_s > 0 or m.enter_s > 0:
+        # drawn after everything else, so that a trial in view from frame 0 is
+        # the same trial it always was
+        outside = _off_frame(rest, elbow, stage)
+        lead = np.concatenate([np.tile(outside, (frames(m.offscreen_s), 1)),
+                               _bezier(np.array([outside, outside + (rest - outside) / 3,
+                                                 rest - (rest - outside) / 3, rest]),
+                                       frames(m.enter_s))])
+        hand_xy = np.concatenate([lead, hand_xy])
+        posture = np.concatenate([np.zeros(len(lead)), posture])
+        angle = _arm_angle(hand_xy, elbow) + turn * posture
+        opening = 1.0 - (1.0 - GRIP_OPENING) * posture
+        cup_xy = np.concatenate([np.tile(cup, (len(lead), 1)), cup_xy])
+        grasp_frame, release_frame = grasp_frame + len(lead), release_frame + len(lead)
     return VideoMotion(hand_xy=hand_xy, hand_angle=angle, opening=opening, cup_xy=cup_xy,
                        elbow_xy=elbow, grasp_frame=grasp_frame, release_frame=release_frame,
                        task=task, grasp=grasp, subject=f"s{subject_index:02d}", trial=trial)

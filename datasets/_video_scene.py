@@ -447,6 +447,11 @@ class Props:
         on the other side of the table.
     rest_xy, cup_xy : (x, y)
         Where the acting hand rests and the cup stands at the start.
+    clutter : tuple of str
+        Where static skin-hued things stand (:data:`CLUTTER_PLACES`;
+        :func:`paint_clutter`), drawn from ``clutter_seed``.
+    cup_half_px : (half width, half height)
+        Of the object in the frame, px (the clutter keeps off it).
     """
 
     width: int
@@ -460,6 +465,9 @@ class Props:
     second_hand_place: str
     rest_xy: tuple[float, float]
     cup_xy: tuple[float, float]
+    clutter: tuple[str, ...] = ()
+    clutter_seed: int = 0
+    cup_half_px: tuple[float, float] = (65.0, 75.0)
 
 
 def _second_hand_xy(props: Props, rng: np.random.Generator) -> np.ndarray:
@@ -486,6 +494,8 @@ def static_layer(props: Props, rng: np.random.Generator,
     image, face_box = background(props.width, props.height, props.table_y, rng,
                                  assets, props.head_scale, look)
     h, w, size = props.height, props.width, props.hand_size_px
+    if props.clutter:
+        paint_clutter(image, props, texture, face_box)
     if "second-hand" in props.distractors:
         x, y = _second_hand_xy(props, rng)
         pose = HandPose(x=float(x), y=float(y), angle=-np.pi / 2 + rng.uniform(-0.5, 0.5),
@@ -509,3 +519,128 @@ def static_layer(props: Props, rng: np.random.Generator,
         cv2.rectangle(mask, (int(x0), int(y0)), (int(x0) + bw, int(y0) + bh), 255, -1)
         paint_skin(image, mask, texture, 10.0)
     return image, face_box
+
+
+#: Where static skin-hued clutter stands (``clutter`` variant): a poster or a
+#: wooden panel on the wall beside the head; a wooden door or wall at the
+#: frame's left or right edge, down into the table; a cardboard box or a board
+#: beside the hand's start; one beside or behind the object; a board under the
+#: hand's start (it rests on it).
+CLUTTER_PLACES = ("wall", "door", "start", "object", "under")
+#: What may stand at each place.
+_CLUTTER_KINDS = {"wall": ("poster", "wood"), "door": ("wood",), "start": ("cardboard", "wood"),
+                  "object": ("cardboard", "wood", "poster"), "under": ("wood", "cardboard")}
+
+
+def clutter_picture(kind: str, w: int, h: int, base_bgr: np.ndarray,
+                    rng: np.random.Generator) -> np.ndarray:
+    """A skin-hued static thing of ``w`` x ``h`` px: wood grain (a door, a
+    board), cardboard (corrugation, tape, print) or a warm poster, BGR."""
+    base = np.asarray(base_bgr, np.float64)
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float64)
+    if kind == "wood":
+        # grain along the longer side, warped by a slow noise, knots darker
+        along, across = (yy, xx) if h > w else (xx, yy)
+        warp = cv2.resize(rng.normal(0, 6.0, (6, 6)), (w, h), interpolation=cv2.INTER_CUBIC)
+        period = rng.uniform(5.0, 14.0)
+        grain = 0.5 + 0.5 * np.sin(2 * np.pi * (across + warp + 0.02 * along) / period)
+        shade = 1.0 - rng.uniform(0.08, 0.25) * grain ** 3
+        for _ in range(int(rng.integers(0, 3))):
+            cx, cy = rng.uniform(0, w), rng.uniform(0, h)
+            r = rng.uniform(3, 9)
+            shade *= 1.0 - 0.25 * np.exp(-((xx - cx) ** 2 + (yy - cy) ** 2) / (2 * r * r))
+        image = base[None, None] * shade[..., None]
+    elif kind == "cardboard":
+        spacing = rng.uniform(4.0, 7.0)
+        ribs = 1.0 - 0.04 * (0.5 + 0.5 * np.sin(2 * np.pi * yy / spacing))
+        image = base[None, None] * ribs[..., None]
+        tape = int(rng.uniform(0.15, 0.3) * w)
+        x0 = int(rng.uniform(0.2, 0.6) * w)
+        image[:, x0 : x0 + tape] = np.clip(base * (1.1, 1.12, 1.05), 0, 255)
+        for row in range(int(rng.integers(1, 3))):
+            word = str(rng.choice(["FRAGILE", "THIS SIDE UP", "HANDLE", "No 4", "KEEP DRY"]))
+            cv2.putText(image, word, (int(0.08 * w), int((0.3 + 0.3 * row) * h)),
+                        cv2.FONT_HERSHEY_SIMPLEX, 0.3 + 0.003 * w, (40, 40, 50), 1, cv2.LINE_AA)
+    else:
+        # a warm print: two warm colours graded across it, shapes, a pale border
+        other = np.clip(base * rng.uniform(0.7, 1.2, 3), 0, 255)
+        u = (xx / max(w - 1, 1) * rng.uniform(0.3, 1.0) + yy / max(h - 1, 1) * 0.5)[..., None]
+        image = base[None, None] * (1 - u / 1.5) + other[None, None] * (u / 1.5)
+        for _ in range(int(rng.integers(2, 6))):
+            centre = (int(rng.uniform(0.1, 0.9) * w), int(rng.uniform(0.1, 0.9) * h))
+            tone = tuple(float(c) for c in np.clip(base * rng.uniform(0.5, 1.2, 3), 0, 255))
+            cv2.circle(image, centre, int(rng.uniform(0.05, 0.25) * min(w, h)), tone, -1)
+        cv2.rectangle(image, (0, 0), (w - 1, h - 1), (225, 230, 235), max(2, w // 30))
+    noise = rng.normal(0, 3, image.shape)
+    return np.clip(cv2.GaussianBlur(image, (0, 0), 0.8) + noise, 0, 255).astype(np.uint8)
+
+
+def _clutter_colour(skin_bgr: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """A colour near the subject's skin (hue within 10 degrees, saturation
+    x0.6-1.3, value x0.6-1.15): wood, cardboard and warm prints as a camera
+    shows them beside a hand."""
+    pixel = np.clip(np.asarray(skin_bgr, np.float64), 0, 255).astype(np.uint8).reshape(1, 1, 3)
+    hsv = cv2.cvtColor(pixel, cv2.COLOR_BGR2HSV)
+    hue, sat, val = (float(v) for v in hsv[0, 0])
+    hsv = np.array([[[(hue + rng.uniform(-5, 5)) % 180,
+                      np.clip(sat * rng.uniform(0.6, 1.3), 0, 255),
+                      np.clip(val * rng.uniform(0.6, 1.15), 0, 255)]]], np.uint8)
+    return cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)[0, 0].astype(np.float64)
+
+
+def paint_clutter(image: np.ndarray, props: Props, texture: np.ndarray,
+                  face_box: np.ndarray) -> None:
+    """Static skin-hued things at ``props.clutter``'s places, in place.
+
+    Their sizes and where exactly they stand are drawn from
+    ``props.clutter_seed``; they keep off the face and the object's start box
+    (the object is drawn over them per frame).
+    """
+    rng = np.random.default_rng([props.clutter_seed, 41])
+    h, w, size, top = props.height, props.width, props.hand_size_px, props.table_y
+    rest, cup = np.asarray(props.rest_xy), np.asarray(props.cup_xy)
+    half = np.asarray(props.cup_half_px)
+    skin = np.median(texture.reshape(-1, 3), axis=0)
+    fx, fy, fw, fh = (float(v) for v in face_box)
+    for place in props.clutter:
+        kind = str(rng.choice(_CLUTTER_KINDS[place]))
+        if place == "wall":
+            pw, ph = int(rng.uniform(70, 150)), int(rng.uniform(50, top - 15))
+            left = bool(rng.random() < 0.5)
+            lo, hi = (5.0, fx - fw * 0.4 - pw) if left else (fx + fw * 1.4, w - 5.0 - pw)
+            x0, y0 = rng.uniform(lo, max(hi, lo + 1)), rng.uniform(5, max(top - ph - 5, 6))
+        elif place == "door":
+            pw = int(rng.uniform(50, 120))
+            ph = int(top + rng.uniform(0.0, 0.6) * (h - top))
+            x0, y0 = (0.0 if rng.random() < 0.5 else float(w - pw)), 0.0
+        elif place == "under":
+            pw, ph = int(rng.uniform(3.0, 5.0) * size), int(rng.uniform(2.5, 4.0) * size)
+            x0 = rest[0] - rng.uniform(0.3, 0.7) * pw
+            y0 = rest[1] - rng.uniform(0.3, 0.7) * ph
+        else:
+            pw, ph = int(rng.uniform(1.5, 3.2) * size), int(rng.uniform(1.2, 2.5) * size)
+            if place == "start":
+                side = rng.choice([-1.0, 1.0])
+                x0 = rest[0] + side * rng.uniform(1.8, 3.0) * size - (pw if side < 0 else 0)
+                y0 = rest[1] - rng.uniform(0.2, 1.5) * size - ph / 2
+            else:
+                where = str(rng.choice(["left", "right", "behind"]))
+                gap = rng.uniform(0.2, 1.0) * size
+                if where == "behind":
+                    x0 = cup[0] - pw / 2 + rng.uniform(-0.5, 0.5) * half[0]
+                    y0 = cup[1] - half[1] - ph + rng.uniform(0.2, 0.6) * ph
+                else:
+                    x0 = cup[0] - half[0] - gap - pw if where == "left" else cup[0] + half[0] + gap
+                    y0 = cup[1] - ph / 2 + rng.uniform(-0.5, 0.5) * half[1]
+                y0 = max(y0, top + 2.0)
+        x0 = float(np.clip(x0, 0, max(w - pw, 0)))
+        y0 = float(np.clip(y0, 0, max(h - ph, 0)))
+        picture = clutter_picture(kind, pw, ph, _clutter_colour(skin, rng), rng)
+        x, y = int(x0), int(y0)
+        mask = np.ones((ph, pw), np.float32)
+        # never over the face: the skin model is learned there
+        ox0, oy0 = max(int(fx - x), 0), max(int(fy - y), 0)
+        ox1, oy1 = min(int(fx + fw - x), pw), min(int(fy + fh - y), ph)
+        if ox1 > ox0 and oy1 > oy0:
+            mask[oy0:oy1, ox0:ox1] = 0.0
+        blend(image, picture, mask, x, y)

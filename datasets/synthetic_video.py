@@ -28,6 +28,11 @@ other hand, drawn like the resting one, moves during the trial as idle hands
 do (:data:`datasets._video_motion.OTHER_HAND_MOVES`: it reaches for something
 else, drifts, moves while the acting hand pauses at the object, or crosses
 between the start and the object), with any cup size from 80 to 200 px.
+``clutter``: static skin-hued things - wood grain (a door, a wooden wall, a
+board), cardboard, a warm poster - on the wall, at the frame's edge, beside
+the start or the object, or under the resting hand
+(:data:`datasets._video_scene.CLUTTER_PLACES`), and half the time a hand that
+enters from off-frame (its truth has no centre while it is out of view).
 
 ``look="drawn"`` (:func:`draw_look`) gives every video a look of its own, in
 any variant: its own object (the cup recoloured and stretched, or a printed
@@ -63,7 +68,11 @@ DISTRACTORS = ("bare-forearm", "second-hand", "skin-box", "brown-mug")
 #: The subject's other hand moving in view (its own variant; not drawn by ``hard``,
 #: so that the scenes drawn before it stay the same).
 MOVING_HAND = "moving-hand"
-VARIANTS = ("plain", *DISTRACTORS, "hard", "webcam", "combined", MOVING_HAND)
+#: Static skin-hued clutter (wood, cardboard, warm posters) in the scene, and a
+#: hand that may enter from off-frame (its own variant, after the others, so
+#: that the scenes drawn before it stay the same).
+CLUTTER = "clutter"
+VARIANTS = ("plain", *DISTRACTORS, "hard", "webcam", "combined", MOVING_HAND, CLUTTER)
 #: Where the resting second hand lies: beside the start, on the way to the cup, far.
 SECOND_HAND_PLACES = ("beside", "between", "far")
 #: Where the acting arm enters the frame.
@@ -126,6 +135,12 @@ class VideoConfig:
         own (none for ``plain``, ``webcam``; drawn by :func:`draw_scene` for ``hard``).
     second_hand_place : str
         One of :data:`SECOND_HAND_PLACES` (``"beside"``).
+    clutter : tuple of str
+        Where static skin-hued clutter stands in the :data:`CLUTTER` variant
+        (some of :data:`datasets._video_scene.CLUTTER_PLACES`; drawn by
+        :func:`draw_scene` when empty).
+    clutter_seed : int
+        Draws the clutter's sizes, colours and exact places (0).
     second_hand_move : str
         How the other hand moves when :data:`MOVING_HAND` is in the scene: one
         of :data:`datasets._video_motion.OTHER_HAND_MOVES`, or ``""``: drawn by
@@ -178,6 +193,8 @@ class VideoConfig:
     distractors: tuple[str, ...] | None = None
     second_hand_place: str = "beside"
     second_hand_move: str = ""
+    clutter: tuple[str, ...] = ()
+    clutter_seed: int = 0
     entry: str = "bottom"
     mirror: bool = False
     white_balance_drift: float = 0.0
@@ -196,10 +213,13 @@ class VideoConfig:
             raise ValueError(
                 f"variant: expected one of {', '.join(VARIANTS)}, got {self.variant!r}"
             )
-        unknown = set(self.distractors or ()) - {*DISTRACTORS, MOVING_HAND}
+        unknown = set(self.distractors or ()) - {*DISTRACTORS, MOVING_HAND, CLUTTER}
         if unknown:
             raise ValueError(f"distractors: expected some of {', '.join(DISTRACTORS)}, "
                              f"{MOVING_HAND}, got {sorted(unknown)}")
+        if set(self.clutter) - set(scene.CLUTTER_PLACES):
+            raise ValueError(f"clutter: expected some of {', '.join(scene.CLUTTER_PLACES)}, "
+                             f"got {self.clutter!r}")
         if self.second_hand_move not in ("", *OTHER_HAND_MOVES):
             raise ValueError(f"second_hand_move: expected one of "
                              f"{', '.join(OTHER_HAND_MOVES)}, got {self.second_hand_move!r}")
@@ -224,7 +244,7 @@ class VideoConfig:
         """The distractors drawn in the scene (the variant's when not set)."""
         if self.distractors is not None:
             return self.distractors
-        return (self.variant,) if self.variant in (*DISTRACTORS, MOVING_HAND) else ()
+        return (self.variant,) if self.variant in (*DISTRACTORS, MOVING_HAND, CLUTTER) else ()
 
 
 #: Sleeves and shirts a subject may wear (BGR; none near skin hue).
@@ -291,6 +311,8 @@ def draw_scene(config: VideoConfig, rng: np.random.Generator) -> VideoConfig:
         return replace(filmed, variant="combined", distractors=staged.distractors,
                        object_scale=staged.object_scale,
                        second_hand_place=staged.second_hand_place)
+    if config.variant == CLUTTER:
+        return _draw_clutter(config, rng)
     if config.variant not in ("hard", "webcam", MOVING_HAND):
         return config
     # the cup photograph's outline is 279 px (square root of its area): 0.29-0.72
@@ -316,6 +338,34 @@ def draw_scene(config: VideoConfig, rng: np.random.Generator) -> VideoConfig:
         motion=replace(config.motion, still_s=still))
 
 
+def _draw_clutter(config: VideoConfig, rng: np.random.Generator) -> VideoConfig:
+    """A :data:`CLUTTER` scene: one to three static skin-hued things (wood,
+    cardboard, warm prints) at any of :data:`datasets._video_scene.CLUTTER_PLACES`
+    (unless ``config.clutter`` is set), a cup of 80-200 px, the arm from the
+    bottom or the left, mirrored or not; half the time the hand is out of view
+    for 0.5-2 s and comes in over 0.4-0.8 s, then it rests 0.3-1.2 s before it
+    reaches. The ranges are what a desk filmed by a webcam shows, not tuned to
+    the tracker."""
+    places = config.clutter
+    if not places:
+        count = int(rng.integers(1, 4))
+        chosen = rng.choice(len(scene.CLUTTER_PLACES), count, replace=False)
+        places = tuple(scene.CLUTTER_PLACES[i] for i in sorted(chosen))
+    object_scale = float(rng.uniform(0.29, 0.72))
+    entering = bool(rng.random() < 0.5)
+    motion = replace(config.motion, still_s=float(rng.uniform(0.3, 1.2)),
+                     offscreen_s=float(rng.uniform(0.5, 2.0)) if entering else 0.0,
+                     enter_s=float(rng.uniform(0.4, 0.8)) if entering else 0.0)
+    return replace(config, clutter=places, clutter_seed=int(rng.integers(2**31)),
+                   object_scale=object_scale, mirror=bool(rng.random() < 0.5),
+                   entry=str(rng.choice(ENTRIES)), motion=motion)
+
+
+def _rows(values: np.ndarray) -> list[object]:
+    """Rows rounded to 3 decimals, a frame without the hand in view as null."""
+    return [None if not np.isfinite(row).all() else row for row in np.round(values, 3).tolist()]
+
+
 @dataclass(frozen=True, eq=False)
 class VideoTruth:
     """Ground truth of a simulated video, one row per frame.
@@ -323,9 +373,10 @@ class VideoTruth:
     Attributes
     ----------
     hand_center : ndarray, shape (n, 2), px
-        Centroid of the visible (rendered) hand pixels - palm, fingers, thumb.
+        Centroid of the visible (rendered) hand pixels - palm, fingers, thumb;
+        NaN (null in the file) while the hand is out of view.
     hand_box : ndarray, shape (n, 4), px
-        x, y, w, h of the visible hand pixels.
+        x, y, w, h of the visible hand pixels (NaN likewise).
     object_corners : ndarray, shape (n, 4, 2), px
         The SIFT template's corners (top-left, top-right, bottom-right,
         bottom-left) as they lie in the frame.
@@ -389,8 +440,8 @@ class VideoTruth:
             "object_kind": self.object_kind, "skin_lightness": self.skin_lightness,
             "grasp_frame": self.grasp_frame, "release_frame": self.release_frame,
             "face_box": self.face_box.tolist(),
-            "hand_center": np.round(self.hand_center, 3).tolist(),
-            "hand_box": np.round(self.hand_box, 3).tolist(),
+            "hand_center": _rows(self.hand_center),
+            "hand_box": _rows(self.hand_box),
             "object_corners": np.round(self.object_corners, 3).tolist(),
             "object_center": np.round(self.object_center, 3).tolist(),
         }
@@ -417,7 +468,11 @@ class VideoTruth:
 
         def array(name: str, shape: tuple[int, ...]) -> np.ndarray:
             try:
-                value = np.asarray(raw[name], dtype=np.float64)
+                rows = raw[name]
+                if isinstance(rows, list) and len(shape) == 2:
+                    # a frame without the hand in view
+                    rows = [[np.nan] * shape[1] if row is None else row for row in rows]
+                value = np.asarray(rows, dtype=np.float64)
             except (KeyError, TypeError, ValueError) as exc:
                 raise SessionFormatError(path, name, f"an array of shape {shape}") from exc
             if value.shape != shape:
@@ -528,6 +583,17 @@ def render_video(path: str | os.PathLike[str], motion: VideoMotion | np.ndarray,
         distractors=distractors, second_hand_place=config.second_hand_place,
         rest_xy=(float(motion.hand_xy[0, 0]), float(motion.hand_xy[0, 1])),
         cup_xy=(float(motion.cup_xy[0, 0]), float(motion.cup_xy[0, 1])))
+    if config.clutter:
+        # where the hand rests: the first frame in view that it holds still
+        # (a hand entering from off-frame starts outside)
+        xy = motion.hand_xy
+        inside = np.all((xy >= 0) & (xy < (config.width, config.height)), axis=1)
+        rests = np.flatnonzero(inside[:-1] & np.all(xy[1:] == xy[:-1], axis=1))
+        rest = xy[rests[0]] if len(rests) else xy[0]
+        half = np.array(_object(config)[0].shape[1::-1], float) * config.object_scale / 2
+        props = replace(props, clutter=config.clutter, clutter_seed=config.clutter_seed,
+                        rest_xy=(float(rest[0]), float(rest[1])),
+                        cup_half_px=(float(half[0]), float(half[1])))
     still, face_box = scene.static_layer(props, rng, assets, texture, room)
     picture, picture_alpha = _object(config)
     cup = cv2.resize(picture, None, fx=config.object_scale, fy=config.object_scale,

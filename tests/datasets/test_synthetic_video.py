@@ -354,3 +354,37 @@ def test_a_moving_hand_video_shows_the_other_hand_where_it_moves(tmp_path):
     assert _skin_share(frames, truth) >= 0.9
     with pytest.raises(ValueError, match="second_hand_move"):
         VideoConfig(second_hand_move="wave")
+
+
+def test_a_clutter_scene_holds_static_skin_hued_things_and_a_hand_that_comes_in(tmp_path):
+    drawn = [draw_scene(VideoConfig(variant="clutter"), np.random.default_rng(k))
+             for k in range(16)]
+    assert set().union(*(c.clutter for c in drawn)) == set(_video_scene.CLUTTER_PLACES)
+    assert {c.motion.offscreen_s > 0 for c in drawn} == {True, False}
+    config = replace(drawn[0], clutter=("wall", "door", "start"),
+                     motion=replace(FAST.motion, offscreen_s=0.3, enter_s=0.3))
+    truth = render_video(tmp_path / "v.mp4", plan_motion(
+        "pick-and-place", "top", 1, 1, 0, config.motion, stage(config)), config)
+    truth.save(truth_path(tmp_path / "v.mp4"))
+    assert truth.distractors == ("clutter",)
+    # out of view first: no truth centre (null in the file), then on the hand
+    away = ~np.isfinite(truth.hand_center).all(axis=1)
+    assert away[0] and not away[truth.grasp_frame] and away.sum() >= 9
+    assert np.isnan(VideoTruth.load(truth_path(tmp_path / "v.mp4")).hand_center[0]).all()
+    frames = read_frames(tmp_path / "v.mp4")
+    assert _skin_share([f for f, a in zip(frames, away, strict=True) if not a],
+                       replace(truth, hand_center=truth.hand_center[~away])) >= 0.9
+    # the clutter is skin-hued and does not move
+    hsv = cv2.cvtColor(frames[0], cv2.COLOR_BGR2HSV)
+    warm = (hsv[..., 0] < 25) & (hsv[..., 1] > 40)
+    door = max((warm[:, :40].mean(), slice(0, 40)), (warm[:, -40:].mean(), slice(-40, None)),
+               key=lambda d: d[0])
+    assert door[0] > 0.3  # the door: at least down to the table
+    rows = slice(0, 170)
+    moved = cv2.absdiff(frames[0][rows, door[1]], frames[-1][rows, door[1]])
+    assert float(np.median(moved)) < 8
+    plain = replace(config, variant="plain", clutter=(), motion=FAST.motion)
+    assert np.isfinite(render_video(tmp_path / "p.mp4", plan_motion(
+        "pick-and-place", "top", 1, 1, 0, plain.motion, stage(plain)), plain).hand_center).all()
+    with pytest.raises(ValueError, match="clutter"):
+        VideoConfig(clutter=("ceiling",))
