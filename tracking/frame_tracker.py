@@ -38,6 +38,15 @@ FACE_GROW = 0.25
 #: moves it 3-5 px a frame; a detection's jitter is about 1 px).
 CARRY_SHIFT = 0.25
 CARRY_FRAMES = 10
+#: A provisional track (a blob taken for its skin and shape, which has not
+#: shown it is the hand) is confirmed once its blob moves against the
+#: background and its centre moved this fraction of a hand length from where
+#: it started: a wall, a box or skin an arm uncovered stays where it is.
+#: Until then, a window that moved less than :data:`STATIC_SHIFT` of a hand
+#: length over :data:`CARRY_FRAMES` frames is still for the switch rule
+#: whatever its skin does.
+CONFIRM_SHIFT = 0.5
+STATIC_SHIFT = 0.25
 
 
 @dataclass(frozen=True)
@@ -232,8 +241,16 @@ class FrameTracker:
         self.tracker = self._tracker(None)
         #: looked-at frames in a row another blob carried the object
         self._carry = Streak(config.hand_choice.switch_frames)
-        #: every frame's tracks so far; :meth:`_backfill` may correct earlier ones
+        #: every frame's tracks so far; :meth:`_backfill` and
+        #: :meth:`_drop_provisional` may correct earlier ones
         self.tracks: list[FrameTrack] = []
+        #: whether the blob tracked since the last start has shown it is the
+        #: hand by moving; until then its frames are provisional, from
+        #: ``provisional_from`` on
+        self.confirmed = False
+        self.provisional_from: int | None = None
+        #: where the hand was last seen while confirmed, frame px
+        self.last_seen: tuple[float, float] | None = None
         self._blobs: list[list[Blob]] = []
 
     def _skin_map(self, patch: np.ndarray) -> np.ndarray:
@@ -269,14 +286,65 @@ class FrameTracker:
         avoid = self.watch.box if self.watch is not None and self.skin_object else None
         lost_long = tracker.window is None or \
             tracker.lost_frames >= MAX_BRIDGE_FRAMES
-        blob = chooser.first(avoid) if lost_long else chooser.choose(self.hand_box, avoid)
+        reach = float(chooser.limits.mean_size.max())
+        blob = chooser.first(avoid) if lost_long else \
+            chooser.choose(self.hand_box, avoid, static=not self.confirmed and
+                           self._moved(CARRY_FRAMES) < STATIC_SHIFT * reach)
         carrier = None if blob is not None or lost_long else self._carrier(avoid)
         blob = blob if carrier is None else carrier
+        index = len(self.tracks)  # the frame being tracked
         if blob is not None:
+            self._drop_provisional(index)
             self.start_box = chooser.start_window(blob)
             self.tracker = self._tracker(self.start_box)
+            # the hand: a blob that moved for switch_frames looked-at frames
+            # while the tracked one held still (or carried the object), or
+            # one where the hand was last seen (lost while it rests).
+            # Provisional until the track moves: one taken for its skin and
+            # shape alone, or for differing from a background learned while
+            # an arm covered it
+            self.confirmed = not lost_long or self.last_seen is not None and \
+                float(np.hypot(blob.center[0] - self.last_seen[0],
+                               blob.center[1] - self.last_seen[1])) <= reach
+            self.provisional_from = None if self.confirmed else index
             if not lost_long:
                 self._backfill(blob, anchor=carrier is None)
+        elif not self.confirmed and self.provisional_from is not None and \
+                self.hand_box is not None and chooser.tracked_moves(self.hand_box) and \
+                self._moved(len(self.tracks) - self.provisional_from) >= CONFIRM_SHIFT * reach:
+            # it moves against the background and it moved away from where it
+            # was taken: CAMShift wandering over a poster has no motion, skin an
+            # arm uncovered does not go anywhere
+            self.confirmed, self.provisional_from = True, None
+
+    def _moved(self, frames: int) -> float:
+        """How far the track's hand moved over the last ``frames`` frames, px
+        (0 when it was not seen at both ends)."""
+        if frames < 1 or len(self.tracks) < frames:
+            return 0.0
+        then, now = self.tracks[-frames].hand_center, self.tracks[-1].hand_center
+        if then is None or now is None:
+            return 0.0
+        return float(np.hypot(now[0] - then[0], now[1] - then[1]))
+
+    def _drop_provisional(self, end: int) -> None:
+        """The frames of a provisional track (a blob taken for its skin and
+        shape alone, which never moved) up to ``end`` report no hand: it was
+        a wall, a box or a resting hand, not the acting hand."""
+        start = self.provisional_from
+        if self.confirmed or start is None:
+            return
+        for j in range(start, min(end, len(self.tracks))):
+            track = self.tracks[j]
+            if track.hand is not None:
+                self.tracks[j] = replace(track, hand=None, hand_center=None, lost=True)
+        self.provisional_from = None
+
+    def finish(self) -> list[FrameTrack]:
+        """Every frame's tracks once the video has ended (a provisional track
+        that never moved reports no hand)."""
+        self._drop_provisional(len(self.tracks))
+        return self.tracks
 
     def _carrier(self, avoid: Box | None) -> Blob | None:
         """Another blob that carries the object while the tracked hand does not.
@@ -443,4 +511,6 @@ class FrameTracker:
             object_inliers=0 if watch is None or obj_center is None else watch.inliers,
         )
         self.tracks.append(track)
+        if self.confirmed and center is not None:
+            self.last_seen = center
         return track

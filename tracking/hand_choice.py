@@ -184,6 +184,8 @@ class HandChooser:
         self.still = np.full((self.size[1], self.size[0]), config.still_frames, np.int32)
         self.skin_map = np.zeros((self.size[1], self.size[0]), np.uint8)
         self.moving = np.zeros_like(self.skin_map, dtype=bool)
+        #: scene pixels that have been foreground at some looked-at frame
+        self.moved_ever = np.zeros_like(self.moving)
         self.blobs: list[Blob] = []
         #: the skin blobs' labels in the scene map (0: not skin)
         self.labels = np.zeros((self.size[1], self.size[0]), np.int32)
@@ -244,6 +246,8 @@ class HandChooser:
         moving = cv2.morphologyEx((diff > c.motion_levels).astype(np.uint8), cv2.MORPH_OPEN,
                                   self._kernel)
         self.moving = moving > 0
+        self.moved_ever |= self.moving
+
         keep = None
         if window is not None:
             x, y, w, h = window
@@ -399,13 +403,47 @@ class HandChooser:
         counts[0] = 0
         return int(np.argmax(counts)) if counts.any() else -1
 
+    def has_moved(self, blob: Blob) -> bool:
+        """Whether a blob has moved at some frame since the first: as much of
+        its skin as a mover's has been foreground at some looked-at frame
+        (what has never moved - a wall, a box, a hand resting since the
+        start - has none). Only for the blobs of the last observed frame."""
+        s = self.config.scene_step
+        moved = int(np.count_nonzero(self.moved_ever[self.labels == blob.label])) * s * s
+        return moved >= self.config.mover_hand_area * self._hand_area
+
+    def window_motion(self, tracked: Box) -> tuple[int, int, int]:
+        """The tracked blob (:meth:`tracked_label`, -1 when none) and, in the
+        window grown as :meth:`choose` looks at it, how many of its scene
+        pixels move and how many it has."""
+        window = self._window(tracked)
+        assert window is not None
+        x, y, w, h = window
+        # the tracked blob: the one holding most of the window's skin;
+        # another hand passing through the window does not make it move
+        label = self.tracked_label(tracked)
+        labels = self.labels[y : y + h, x : x + w]
+        own = labels == label if label >= 0 else labels > 0
+        return label, int((self.moving[y : y + h, x : x + w] & own).sum()), int(own.sum())
+
+    def tracked_moves(self, tracked: Box) -> bool:
+        """Whether the tracked blob's skin in the window moves as a mover's
+        does (:meth:`movers`): as much of it as ``mover_hand_area`` of a hand
+        differs from the background."""
+        _, moving, _ = self.window_motion(tracked)
+        s = self.config.scene_step
+        return moving * s * s >= self.config.mover_hand_area * self._hand_area
+
     def _hand_likeness(self, blob: Blob) -> float:
         """Higher for a blob the size of a hand that does not fill its box."""
         size = abs(np.log(max(blob.area, 1.0) / self._hand_area))
         return -size - 2.0 * max(0.0, blob.fill - 0.7)
 
     def first(self, avoid: Box | None = None) -> Blob | None:
-        """The blob to start tracking from: the moving one, else the most hand-like.
+        """The blob to start tracking from: the moving one, else one that has
+        moved before (:meth:`has_moved`: a hand lost while it rests), else
+        the most hand-like - which may be a wall or a box: tracking it is
+        provisional until it moves (:class:`tracking.frame_tracker.FrameTracker`).
 
         ``avoid`` is the box of a skin-coloured object (frame px): no blob
         centred in it is taken.
@@ -416,14 +454,18 @@ class HandChooser:
         candidates = self._candidates(avoid)
         if not candidates:
             return None
-        return max(candidates, key=self._hand_likeness)
+        return max(candidates, key=lambda b: (self.has_moved(b), self._hand_likeness(b)))
 
-    def choose(self, tracked: Box | None, avoid: Box | None = None) -> Blob | None:
+    def choose(self, tracked: Box | None, avoid: Box | None = None,
+               static: bool = False) -> Blob | None:
         """A blob to take instead of the tracked one, or None to keep it.
 
         Another blob must have moved for ``switch_frames`` frames in a row
         while the tracked window's skin held still (or the hand was lost:
-        ``tracked`` None). ``avoid`` as in :meth:`first`.
+        ``tracked`` None). ``avoid`` as in :meth:`first`. A ``static``
+        window counts as still whatever its skin does (a provisional track
+        that has stayed in place: a wall, a box, or skin an arm uncovered,
+        which differs from a background learned with the arm there).
         """
         still = True
         others = self.movers(avoid)
@@ -431,13 +473,8 @@ class HandChooser:
             window = self._window(tracked)
             assert window is not None
             x, y, w, h = window
-            # the tracked blob: the one holding most of the window's skin;
-            # another hand passing through the window does not make it move
-            tracked_label = self.tracked_label(tracked)
-            labels = self.labels[y : y + h, x : x + w]
-            own = labels == tracked_label if tracked_label >= 0 else labels > 0
-            moving = self.moving[y : y + h, x : x + w] & own
-            still = moving.sum() <= self.config.still_fraction * max(int(own.sum()), 1)
+            tracked_label, moving, own = self.window_motion(tracked)
+            still = static or moving <= self.config.still_fraction * max(own, 1)
             # what moves must be another blob, or far in this one: a bare
             # forearm may join a resting box into one blob, whose moving skin
             # is still far from the box

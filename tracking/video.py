@@ -183,7 +183,7 @@ def track_video(
                     progress(index, total)
     finally:
         capture.release()
-    tracks = loop.tracks
+    tracks = loop.finish()
     camera = camera_stream(tracks, frame_size)
     grasp = None
     if watch is not None:

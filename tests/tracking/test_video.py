@@ -387,3 +387,37 @@ def test_a_cup_found_again_while_held_keeps_the_hand_in_the_skin_map(tmp_path: P
     release = slice(truth.release_frame, truth.release_frame + 13)
     error = np.hypot(*(result.camera.center[release] - truth.hand_center[release]).T)
     assert float(np.mean(np.nan_to_num(error, nan=np.inf) <= 20.0)) >= 0.6
+
+
+def _clutter_video(tmp_path: Path, places: tuple[str, ...], seed: int, offscreen_s: float,
+                   still_s: float) -> tuple[Path, VideoTruth, VideoConfig]:
+    """A short trial of the simulator's clutter scene (static skin-hued wood,
+    cardboard, a warm poster at ``places``), the hand out of view for
+    ``offscreen_s`` first."""
+    config = replace(VideoConfig(variant="clutter", look="drawn"), clutter=places,
+                     clutter_seed=seed)
+    from datasets.synthetic_video import draw_look
+
+    config = draw_look(config, np.random.default_rng(seed))
+    config = replace(config, motion=replace(SHORT, still_s=still_s, offscreen_s=offscreen_s,
+                                            enter_s=0.5 if offscreen_s else 0.0))
+    path = tmp_path / f"clutter_{seed}.mp4"
+    motion = plan_motion("pick-and-place", "side", 1, 1, seed, config.motion, stage(config))
+    return path, render_video(path, motion, config), config
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_no_hand_is_reported_on_static_clutter_before_the_hand_comes_in(
+        tmp_path: Path, seed: int) -> None:
+    path, truth, config = _clutter_video(tmp_path, ("wall", "door", "object"), seed, 1.0, 0.3)
+    result = track_video(path, template_bgr=object_template(config))
+    away = ~np.isfinite(truth.hand_center).all(axis=1)
+    reported = np.isfinite(result.camera.center).all(axis=1)
+    assert away[:25].all()
+    # a door, a poster and a board are skin-hued, but none of them ever moved
+    assert reported[away].mean() <= 0.1, reported[away].mean()
+    first_seen = int(np.argmin(away))
+    assert result.grasp_frame is not None and result.grasp_frame > first_seen
+    assert abs(result.grasp_frame - truth.grasp_frame) <= 6
+    error = np.hypot(*(result.camera.center - truth.hand_center).T)[~away]
+    assert float(np.mean(np.nan_to_num(error, nan=np.inf) <= 20.0)) >= 0.8
