@@ -421,3 +421,30 @@ def test_no_hand_is_reported_on_static_clutter_before_the_hand_comes_in(
     assert abs(result.grasp_frame - truth.grasp_frame) <= 6
     error = np.hypot(*(result.camera.center - truth.hand_center).T)[~away]
     assert float(np.mean(np.nan_to_num(error, nan=np.inf) <= 20.0)) >= 0.8
+
+
+def test_the_window_leaves_a_board_of_skin_colour_the_hand_rested_on(tmp_path: Path) -> None:
+    # bench_track's seed-21 clutter scene of subject 2, pick-and-lift top: the
+    # hand rests on cardboard of its own colour (the "under" place); the window
+    # took hand and board at frame 0 and, when the hand left, kept the board,
+    # which the sleeve had covered at the start and so differs from the
+    # background for ever (0.000 of the frames from the grasp to the release
+    # before provisional tracks counted as still while their window stays put)
+    path = tmp_path / "under.mp4"
+    truth = simulate_video(path, "pick-and-lift", "top", 2, 1, 21,
+                           VideoConfig(variant="clutter", look="drawn"))
+    assert "under" in draw_scene_places(2)
+    result = track_video(path, template_bgr=cv2.imread(str(template_path(path))))
+    error = np.hypot(*(result.camera.center - truth.hand_center).T)
+    held = np.nan_to_num(error, nan=np.inf)[truth.grasp_frame : truth.release_frame] <= 20.0
+    assert held.mean() >= 0.25, held.mean()
+
+
+def draw_scene_places(subject: int) -> tuple[str, ...]:
+    """Where the clutter of bench_track's seed-21 pick-and-lift top trial of
+    ``subject`` stands (as :func:`datasets.synthetic_video.simulate_video` draws it)."""
+    from datasets.synthetic_video import GRASPS, TASKS, draw_scene
+
+    rng = np.random.default_rng([21, subject, 1, TASKS.index("pick-and-lift"),
+                                 GRASPS.index("top"), 11])
+    return draw_scene(VideoConfig(variant="clutter", look="drawn"), rng).clutter
