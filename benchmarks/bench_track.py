@@ -12,14 +12,17 @@ Renders labelled 640 x 480, 30 fps trials with :mod:`datasets.synthetic_video`
   :func:`datasets.synthetic_video.draw_scene`; and ``moving-hand``, the
   other hand moving in view: reaching for something else, drifting, moving
   while the acting hand pauses at the object, crossing between the start and
-  the object, three videos each; and ``clutter``, static skin-hued wood,
+  the object, three videos each; ``clutter``, static skin-hued wood,
   cardboard and warm posters at drawn places, half the time with the hand
   entering from off-frame: a frame without the hand in view is right when
-  the track reports none), every video with a look of
+  the track reports none; and ``open-hand``, fingers spread, half of them on
+  a bare forearm, 12 videos), every video with a look of
   its own (``look="drawn"``: its own cup or box, whose template the locator
   gets, skin tone, hand size, clothes, table, wall and light; the 56 videos
   before ``moving-hand`` also tabled by object and skin tone): precision@20 px of the hand
-  centre on the median and on the worst video, the object centre's median
+  centre on the median and on the worst video (against the palm's centre, the
+  pose the hand is drawn at; in the last column against the centroid of the
+  hand's skin, palm and fingers), the object centre's median
   error, the share of videos whose grasp frame is within +-6 frames, and how
   many found no grasp;
 * Holt against Kalman one-step prediction on the truth hand tracks: each
@@ -54,6 +57,7 @@ from datasets._video_motion import OTHER_HAND_MOVES, MotionConfig
 from datasets.synthetic_video import (
     CLUTTER,
     MOVING_HAND,
+    OPEN_HAND,
     VideoConfig,
     VideoTruth,
     object_template,
@@ -88,6 +92,10 @@ MOVING = [(s, task, grasp, OTHER_HAND_MOVES[(s + k) % len(OTHER_HAND_MOVES)])
 #: moving hand, which it leaves as it was): every task x grasp for three subjects.
 CLUTTERED = [(s, task, grasp) for s in range(3) for task in ("pick-and-place", "pick-and-lift")
              for grasp in ("top", "side")]
+#: An open hand, fingers spread (after the moving hand, which it leaves as it
+#: was): every task x grasp for three subjects.
+OPEN = [(s, task, grasp) for s in range(3) for task in ("pick-and-place", "pick-and-lift")
+        for grasp in ("top", "side")]
 
 
 def best_of(fn: Callable[[], object], repeats: int = REPEATS) -> float:
@@ -128,21 +136,27 @@ def decode_only(path: Path) -> int:
     return count
 
 
-def scores(result: TrackResult, truth: VideoTruth) -> tuple[float, float, int | None]:
-    """precision@20 px, median object error px (inf: never found), grasp frame error.
+def precision_at(center: np.ndarray, truth: np.ndarray, px: float = 20.0) -> float:
+    """The share of frames whose reported centre is within ``px`` of the truth.
 
     A frame without the hand in view (it has not come in yet) is right when
     the track reports no hand there, and wrong when it reports one.
     """
-    hand = np.hypot(*(result.camera.center - truth.hand_center).T)
-    away = ~np.isfinite(truth.hand_center).all(axis=1)
-    none = ~np.isfinite(result.camera.center).all(axis=1)
-    hit = np.where(away, none, np.nan_to_num(hand, nan=np.inf) <= 20.0)
-    precision = float(np.mean(hit))
+    error = np.hypot(*(center - truth).T)
+    away = ~np.isfinite(truth).all(axis=1)
+    none = ~np.isfinite(center).all(axis=1)
+    return float(np.mean(np.where(away, none, np.nan_to_num(error, nan=np.inf) <= px)))
+
+
+def scores(result: TrackResult, truth: VideoTruth) -> tuple[float, float, int | None, float]:
+    """precision@20 px against the palm's centre, median object error px
+    (inf: never found), grasp frame error, precision@20 px against the
+    centroid of the hand's skin (the truth before the palm was)."""
+    precision = precision_at(result.camera.center, truth.palm_center)
     obj = np.hypot(*(result.camera.object_center - truth.object_center).T)
     error = float(np.nanmedian(obj)) if np.isfinite(obj).any() else float("inf")
     grasp = None if result.grasp_frame is None else result.grasp_frame - truth.grasp_frame
-    return precision, error, grasp
+    return precision, error, grasp, precision_at(result.camera.center, truth.hand_center)
 
 
 def template_for(path: Path, truth: VideoTruth) -> np.ndarray:
@@ -185,6 +199,11 @@ def render_accuracy_videos(folder: Path, look: str = "drawn",
         truth = simulate_video(path, task, grasp, subject, 1, seed,
                                VideoConfig(variant=CLUTTER, look=look))
         videos.append((CLUTTER, path, truth))
+    for subject, task, grasp in OPEN:
+        path = folder / f"{OPEN_HAND}_{subject}_{task}_{grasp}.mp4"
+        truth = simulate_video(path, task, grasp, subject, 1, seed,
+                               VideoConfig(variant=OPEN_HAND, look=look))
+        videos.append((OPEN_HAND, path, truth))
     return videos
 
 
@@ -198,22 +217,22 @@ def accuracy(videos: list[tuple[str, Path, VideoTruth]]) -> None:
     """The per-variant accuracy table (markdown) of the camera path on ``videos``."""
     print("| variant | videos | precision@20 median | precision@20 worst "
           "| object error px (median) | objects never found | grasp within +-6 "
-          "| grasp null | grasp errors |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    by_variant: dict[str, list[tuple[float, float, int | None]]] = {}
-    by_look: dict[str, list[tuple[float, float, int | None]]] = {}
+          "| grasp null | grasp errors | against the skin's centroid: median / worst |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    by_variant: dict[str, list[tuple[float, float, int | None, float]]] = {}
+    by_look: dict[str, list[tuple[float, float, int | None, float]]] = {}
     for variant, path, truth in videos:
         result = track_video(path, template_bgr=template_for(path, truth))
         score = scores(result, truth)
         by_variant.setdefault(variant, []).append(score)
-        if variant in (MOVING_HAND, CLUTTER):
+        if variant in (MOVING_HAND, CLUTTER, OPEN_HAND):
             continue  # the table by look stays that of the 56 videos before them
         for group in look_group(truth):
             by_look.setdefault(group, []).append(score)
     rows_of = list(by_variant.items()) + [("", [])] + sorted(by_look.items())
     for variant, rows in rows_of:
         if not rows:
-            print("| **every variant, by look** | | | | | | | | |")
+            print("| **every variant, by look** | | | | | | | | | |")
             continue
         precision = [r[0] for r in rows]
         found = [r[1] for r in rows if np.isfinite(r[1])]
@@ -221,9 +240,10 @@ def accuracy(videos: list[tuple[str, Path, VideoTruth]]) -> None:
         grasps = [r[2] for r in rows]
         within = np.mean([g is not None and abs(g) <= 6 for g in grasps])
         nulls = sum(g is None for g in grasps)
+        centroid = [r[3] for r in rows]
         print(f"| {variant} | {len(rows)} | {np.median(precision):.3f} | {min(precision):.3f} "
               f"| {obj} | {len(rows) - len(found)} | {within:.2f} | {nulls} "
-              f"| {grasps} |", flush=True)
+              f"| {grasps} | {np.median(centroid):.3f} / {min(centroid):.3f} |", flush=True)
 
 
 def per_step_us(make: Callable[[], HoltPredictor | KalmanPredictor], track: np.ndarray) -> float:
@@ -348,8 +368,8 @@ def main(parts: tuple[str, ...] = ("process", "speed", "accuracy", "predictors")
             accuracy(videos)
             print()
         if "predictors" in parts:
-            predictors([v for v in videos if v[0] not in ("hard", "webcam", MOVING_HAND,
-                                                           CLUTTER)])
+            predictors([v for v in videos
+                        if v[0] not in ("hard", "webcam", MOVING_HAND, CLUTTER, OPEN_HAND)])
 
 
 if __name__ == "__main__":

@@ -346,12 +346,15 @@ class Look:
 
 @dataclass(frozen=True)
 class HandPose:
-    """Where a hand is drawn: palm centre (px), pointing angle (rad), finger opening 0-1."""
+    """Where a hand is drawn: palm centre (px), pointing angle (rad), finger
+    opening 0-1, and the fingers' spread: the angle between neighbouring
+    fingers (rad; 0: side by side, an open hand 0.15-0.3)."""
 
     x: float
     y: float
     angle: float
     opening: float
+    spread: float = 0.0
 
 
 def hand_mask(shape: tuple[int, int], pose: HandPose, size: float) -> np.ndarray:
@@ -375,9 +378,22 @@ def hand_mask(shape: tuple[int, int], pose: HandPose, size: float) -> np.ndarray
     for k, offset in enumerate((-0.54, -0.18, 0.18, 0.54)):
         length = finger_len * (0.85, 1.0, 0.95, 0.75)[k]
         base = centre + along * 0.8 * size + across * offset * size
-        ellipse(base + along * length * 0.8, length, 0.17 * size)
+        if pose.spread == 0.0:
+            ellipse(base + along * length * 0.8, length, 0.17 * size)
+            continue
+        # fanned out from the knuckles, the outer fingers most
+        turn = (k - 1.5) * pose.spread
+        way = along * np.cos(turn) + across * np.sin(turn)
+        ellipse(base + way * length * 0.8, length, 0.17 * size, float(np.degrees(turn)))
     thumb_base = centre - across * 0.75 * size
-    ellipse(thumb_base + along * 0.3 * size - across * 0.3 * size, 0.55 * size, 0.2 * size, -40.0)
+    if pose.spread == 0.0:
+        ellipse(thumb_base + along * 0.3 * size - across * 0.3 * size, 0.55 * size, 0.2 * size,
+                -40.0)
+    else:
+        # an open hand's thumb stands out further from the palm
+        out = np.radians(-40.0) - 1.5 * pose.spread
+        way = along * np.cos(out) + across * np.sin(out)
+        ellipse(thumb_base + way * 0.45 * size, 0.6 * size, 0.2 * size, float(np.degrees(out)))
     return mask
 
 

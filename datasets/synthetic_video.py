@@ -33,6 +33,10 @@ board), cardboard, a warm poster - on the wall, at the frame's edge, beside
 the start or the object, or under the resting hand
 (:data:`datasets._video_scene.CLUTTER_PLACES`), and half the time a hand that
 enters from off-frame (its truth has no centre while it is out of view).
+``open-hand``: the fingers fanned out (0.12-0.32 rad between neighbours)
+while the hand reaches, together again as it closes on the object, half of
+the time on a bare forearm, with any cup size from 80 to 200 px: the centre
+of the skin is then away from the palm's, towards the fingers.
 
 ``look="drawn"`` (:func:`draw_look`) gives every video a look of its own, in
 any variant: its own object (the cup recoloured and stretched, or a printed
@@ -52,6 +56,7 @@ import numpy as np
 
 from datasets import _video_scene as scene
 from datasets._video_motion import (
+    GRIP_OPENING,
     OTHER_HAND_MOVES,
     MotionConfig,
     Stage,
@@ -72,7 +77,11 @@ MOVING_HAND = "moving-hand"
 #: hand that may enter from off-frame (its own variant, after the others, so
 #: that the scenes drawn before it stay the same).
 CLUTTER = "clutter"
-VARIANTS = ("plain", *DISTRACTORS, "hard", "webcam", "combined", MOVING_HAND, CLUTTER)
+#: An open hand: fingers stretched and spread during the reach (closing at the
+#: grasp), on a sleeved or a bare forearm (its own variant, so that the scenes
+#: drawn before it stay the same).
+OPEN_HAND = "open-hand"
+VARIANTS = ("plain", *DISTRACTORS, "hard", "webcam", "combined", MOVING_HAND, CLUTTER, OPEN_HAND)
 #: Where the resting second hand lies: beside the start, on the way to the cup, far.
 SECOND_HAND_PLACES = ("beside", "between", "far")
 #: Where the acting arm enters the frame.
@@ -157,6 +166,9 @@ class VideoConfig:
         reach, as a webcam reacts to the arm coming in (0: none).
     blur_sigma : float
         Webcam softness, Gaussian sigma in px (0: none).
+    finger_spread : float
+        The angle between neighbouring fingers of the open hand, rad (0: side
+        by side); it closes to 0 with the grip (drawn for ``open-hand``).
     look : str
         One of :data:`LOOKS` (``"fixed"``); ``"drawn"`` makes :func:`draw_scene`
         draw the fields below per video (:func:`draw_look`).
@@ -200,6 +212,7 @@ class VideoConfig:
     white_balance_drift: float = 0.0
     exposure_change: float = 0.0
     blur_sigma: float = 0.0
+    finger_spread: float = 0.0
     look: str = "fixed"
     object_kind: str = "cup"
     object_turn_deg: float = 0.0
@@ -297,8 +310,10 @@ def draw_scene(config: VideoConfig, rng: np.random.Generator) -> VideoConfig:
     ``hard``: two to four distractors, the second hand at any of
     :data:`SECOND_HAND_PLACES`, a cup of 80-200 px. ``moving-hand``: a cup of
     80-200 px and how the other hand moves (unless ``second_hand_move`` is
-    set). ``webcam``: mirrored or not, the arm from the bottom or the left, the hand resting 0-1.2 s
-    before it moves, exposure and white-balance drift, blur, noise, JPEG
+    set). ``open-hand``: a cup of 80-200 px, the fingers' spread (0.12-0.32
+    rad) and, half of the time, a bare forearm. ``webcam``: mirrored or not,
+    the arm from the bottom or the left, the hand resting 0-1.2 s before it
+    moves, exposure and white-balance drift, blur, noise, JPEG
     quality 35-70 and a cup of 80-200 px. The ranges are what a 640 x 480
     webcam on a desk shows, not tuned to the tracker. With ``look="drawn"``
     every variant also draws its look (:func:`draw_look`).
@@ -313,11 +328,16 @@ def draw_scene(config: VideoConfig, rng: np.random.Generator) -> VideoConfig:
                        second_hand_place=staged.second_hand_place)
     if config.variant == CLUTTER:
         return _draw_clutter(config, rng)
-    if config.variant not in ("hard", "webcam", MOVING_HAND):
+    if config.variant not in ("hard", "webcam", MOVING_HAND, OPEN_HAND):
         return config
     # the cup photograph's outline is 279 px (square root of its area): 0.29-0.72
     # makes it 80-200 px in the frame
     object_scale = float(rng.uniform(0.29, 0.72))
+    if config.variant == OPEN_HAND:
+        bare = bool(rng.random() < 0.5)
+        return replace(config, object_scale=object_scale,
+                       finger_spread=float(rng.uniform(0.12, 0.32)),
+                       distractors=("bare-forearm",) if bare else ())
     if config.variant == MOVING_HAND:
         move = config.second_hand_move or str(rng.choice(OTHER_HAND_MOVES))
         return replace(config, object_scale=object_scale, second_hand_move=move)
@@ -375,6 +395,10 @@ class VideoTruth:
     hand_center : ndarray, shape (n, 2), px
         Centroid of the visible (rendered) hand pixels - palm, fingers, thumb;
         NaN (null in the file) while the hand is out of view.
+    palm_center : ndarray, shape (n, 2), px
+        Centre of the palm (the pose the hand is drawn at): where a person
+        points at "the hand", and what ``track`` reports. On an open hand it
+        lies 10-25 px from ``hand_center``, towards the wrist.
     hand_box : ndarray, shape (n, 4), px
         x, y, w, h of the visible hand pixels (NaN likewise).
     object_corners : ndarray, shape (n, 4, 2), px
@@ -409,6 +433,7 @@ class VideoTruth:
     hand_box: np.ndarray
     object_corners: np.ndarray
     object_center: np.ndarray
+    palm_center: np.ndarray
     grasp_frame: int
     release_frame: int
     face_box: np.ndarray
@@ -442,6 +467,7 @@ class VideoTruth:
             "face_box": self.face_box.tolist(),
             "hand_center": _rows(self.hand_center),
             "hand_box": _rows(self.hand_box),
+            "palm_center": _rows(self.palm_center),
             "object_corners": np.round(self.object_corners, 3).tolist(),
             "object_center": np.round(self.object_center, 3).tolist(),
         }
@@ -485,6 +511,9 @@ class VideoTruth:
                 hand_box=array("hand_box", (n, 4)),
                 object_corners=array("object_corners", (n, 4, 2)),
                 object_center=array("object_center", (n, 2)),
+                # absent from truth files written before it: unknown
+                palm_center=array("palm_center", (n, 2)) if "palm_center" in raw
+                else np.full((n, 2), np.nan),
                 grasp_frame=int(raw["grasp_frame"]),
                 release_frame=int(raw["release_frame"]),
                 face_box=array("face_box", (4,)),
@@ -621,6 +650,7 @@ def render_video(path: str | os.PathLike[str], motion: VideoMotion | np.ndarray,
     balance = 1.0 + config.white_balance_drift * np.sin(
         2 * np.pi * t[:, None] / periods + phases)
     hand_center = np.zeros((n, 2))
+    palm_center = motion.hand_xy + shake
     hand_box = np.zeros((n, 4))
     corners = np.zeros((n, 4, 2))
     jpeg = [cv2.IMWRITE_JPEG_QUALITY, int(config.jpeg_quality)]
@@ -644,9 +674,12 @@ def render_video(path: str | os.PathLike[str], motion: VideoMotion | np.ndarray,
                     angle=float(other.hand_angle[i]), opening=other.opening),
                     other.elbow_xy, config.hand_size_px, config.arm_width_px,
                     config.sleeve_bgr, texture)
+            # the fingers come together as the hand closes on the object
+            closing = (float(motion.opening[i]) - GRIP_OPENING) / (1.0 - GRIP_OPENING)
             pose = scene.HandPose(x=float(motion.hand_xy[i, 0]), y=float(motion.hand_xy[i, 1]),
                                   angle=float(motion.hand_angle[i]),
-                                  opening=float(motion.opening[i]))
+                                  opening=float(motion.opening[i]),
+                                  spread=config.finger_spread * max(0.0, closing))
             along = np.array([np.cos(pose.angle), np.sin(pose.angle)])
             wrist = motion.hand_xy[i] - along * config.hand_size_px * 0.9
             scene.draw_arm(frame, wrist, motion.elbow_xy, config.arm_width_px, config.sleeve_bgr,
@@ -661,7 +694,7 @@ def render_video(path: str | os.PathLike[str], motion: VideoMotion | np.ndarray,
                 bx, by, bw, bh = cv2.boundingRect(mask)
                 hand_box[i] = (bx + dx, by + dy, bw, bh)
             else:
-                hand_center[i] = hand_box[i] = np.nan
+                hand_center[i] = hand_box[i] = palm_center[i] = np.nan
             corners[i] = corners_local + top_left + shake[i]
             frame = cv2.warpAffine(frame, np.array([[1, 0, dx], [0, 1, dy]], np.float64), (w, h),
                                    borderMode=cv2.BORDER_REFLECT)
@@ -683,13 +716,15 @@ def render_video(path: str | os.PathLike[str], motion: VideoMotion | np.ndarray,
     if config.mirror:
         # pixel x lands on w - 1 - x; the template's corners swap left for right
         hand_center[:, 0] = w - 1 - hand_center[:, 0]
+        palm_center[:, 0] = w - 1 - palm_center[:, 0]
         hand_box[:, 0] = w - hand_box[:, 0] - hand_box[:, 2]
         corners[..., 0] = w - 1 - corners[..., 0]
         corners = corners[:, [1, 0, 3, 2]]
         face_box = np.array([w - face_box[0] - face_box[2], *face_box[1:]])
     return VideoTruth(
         hand_center=hand_center, hand_box=hand_box, object_corners=corners,
-        object_center=corners.mean(axis=1), grasp_frame=motion.grasp_frame,
+        object_center=corners.mean(axis=1), palm_center=palm_center,
+        grasp_frame=motion.grasp_frame,
         release_frame=motion.release_frame, face_box=face_box, task=motion.task,
         grasp=motion.grasp, subject=motion.subject, trial=motion.trial, fps=config.fps,
         variant=config.variant,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -88,6 +89,12 @@ def test_truth_file_round_trips(videos):
     assert (loaded.task, loaded.grasp, loaded.subject) == ("pick-and-place", "top", "s01")
     assert loaded.grasp_frame == truth.grasp_frame
     np.testing.assert_allclose(loaded.hand_center, truth.hand_center, atol=1e-3)
+    np.testing.assert_allclose(loaded.palm_center, truth.palm_center, atol=1e-3)
+    # a truth file written before the palm was: read, the palm unknown
+    older = json.loads(truth_path(path).read_text())
+    del older["palm_center"]
+    (path.parent / "older.truth.json").write_text(json.dumps(older))
+    assert np.isnan(VideoTruth.load(path.parent / "older.truth.json").palm_center).all()
     np.testing.assert_allclose(loaded.object_corners, truth.object_corners, atol=1e-3)
 
 
@@ -388,3 +395,25 @@ def test_a_clutter_scene_holds_static_skin_hued_things_and_a_hand_that_comes_in(
         "pick-and-place", "top", 1, 1, 0, plain.motion, stage(plain)), plain).hand_center).all()
     with pytest.raises(ValueError, match="clutter"):
         VideoConfig(clutter=("ceiling",))
+
+
+def test_an_open_hand_spreads_its_fingers_and_its_palm_is_the_truth(tmp_path):
+    """``open-hand``: the skin's centroid is far from the palm while the hand
+    reaches (what a window's centre reports), and the truth is the palm."""
+    drawn = [draw_scene(VideoConfig(variant="open-hand"), np.random.default_rng(k))
+             for k in range(12)]
+    assert all(0.12 <= c.finger_spread <= 0.32 for c in drawn)
+    assert {c.scene_distractors for c in drawn} == {(), ("bare-forearm",)}
+    config = replace(drawn[0], motion=FAST.motion)
+    motion = plan_motion("pick-and-place", "top", 1, 1, 0, config.motion, stage(config))
+    truth = render_video(tmp_path / "v.mp4", motion, config)
+    plain = render_video(tmp_path / "p.mp4", motion, replace(config, finger_spread=0.0))
+    reach = slice(0, truth.grasp_frame - 4)
+    spread = np.hypot(*(truth.hand_center - truth.palm_center)[reach].T)
+    together = np.hypot(*(plain.hand_center - plain.palm_center)[reach].T)
+    assert np.median(spread) >= 12.0 and np.median(spread) > np.median(together)
+    # the palm is where the hand is drawn, camera shake aside
+    np.testing.assert_allclose(truth.palm_center, motion.hand_xy, atol=1.5)
+    # the fingers close with the grip: at the hold the two hands are one
+    held = slice(truth.grasp_frame, truth.release_frame)
+    np.testing.assert_allclose(truth.hand_center[held], plain.hand_center[held], atol=0.5)
