@@ -16,7 +16,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from perception.constraints import Box, KinematicConstraints, clip_box
+from perception.constraints import Box, HandLimits, KinematicConstraints, clip_box
 from perception.skin import SkinConfig, SkinModel
 from tasks.grasp_event import GraspConfig, box_gap
 from tracking._object_watch import ObjectWatch
@@ -24,6 +24,7 @@ from tracking.camshift import MAX_BRIDGE_FRAMES, CamshiftConfig, CamshiftTracker
 from tracking.errors import VideoError
 from tracking.hand_choice import Blob, HandChoiceConfig, HandChooser, Streak
 from tracking.holt import HoltPredictor
+from tracking.palm import PalmFollower
 
 #: The object is skin-coloured when this fraction of its box is skin; then the
 #: skin map is zeroed where the frame still shows the object as it looked at its
@@ -47,6 +48,11 @@ CARRY_FRAMES = 10
 #: whatever its skin does.
 CONFIRM_SHIFT = 0.5
 STATIC_SHIFT = 0.25
+#: The frames a backfill set to a resting hand's blob take the palm's offset
+#: from this many frames tracked on it: on the first, its resting skin is
+#: still zeroed as scenery outside the window the tracker left, and the
+#: palm there lay 40 px off on the fingers.
+PALM_SETTLE_FRAMES = 3
 
 
 @dataclass(frozen=True)
@@ -239,6 +245,10 @@ class FrameTracker:
         self.hand_box: Box | None = None  # the hand window, frame px (None when lost)
         self.start_box: Box | None = None  # where the tracker was last started, frame px
         self.tracker = self._tracker(None)
+        # the reported centre: the palm in the window, on the work map
+        self.palm = PalmFollower(HandLimits(limits.mean_size / self.step,
+                                            limits.max_size / self.step,
+                                            limits.min_size / self.step), self.skin_threshold)
         #: looked-at frames in a row another blob carried the object
         self._carry = Streak(config.hand_choice.switch_frames)
         #: every frame's tracks so far; :meth:`_backfill` and
@@ -251,6 +261,10 @@ class FrameTracker:
         self.provisional_from: int | None = None
         #: where the hand was last seen while confirmed, frame px
         self.last_seen: tuple[float, float] | None = None
+        #: frames :meth:`_backfill` set to a resting blob's centre, not yet to
+        #: its palm, and the frames since tracked on it whose palm was read
+        self._unpalmed: list[int] = []
+        self._palms_read = 0
         self._blobs: list[list[Blob]] = []
 
     def _skin_map(self, patch: np.ndarray) -> np.ndarray:
@@ -307,6 +321,7 @@ class FrameTracker:
                 float(np.hypot(blob.center[0] - self.last_seen[0],
                                blob.center[1] - self.last_seen[1])) <= reach
             self.provisional_from = None if self.confirmed else index
+            self.palm.reset()
             if not lost_long:
                 self._backfill(blob, anchor=carrier is None)
         elif not self.confirmed and self.provisional_from is not None and \
@@ -449,12 +464,27 @@ class FrameTracker:
                              track.hand_center[1] - center[1]) <= reach:
                 return
             self.tracks[j] = replace(track, hand=window, hand_center=center, lost=False)
+            self._unpalmed.append(j)
+            self._palms_read = 0
             if not anchor:
                 ref = rest.center
             elif not anchored:
                 # the hand rested in one place: the chain does not wander from
                 # it to other resting things (a box beside the rest position)
                 ref, anchored = rest.center, True
+
+    def _palm_backfilled(self, offset: np.ndarray) -> None:
+        """Move the frames :meth:`_backfill` put at a resting blob's centre to
+        its palm: by the palm's offset from the skin's centre in the
+        :data:`PALM_SETTLE_FRAMES`-th frame tracked on it since whose palm
+        was read (the hand rested in the posture it starts moving in)."""
+        dx, dy = (float(v) for v in offset)
+        for j in self._unpalmed:
+            track = self.tracks[j]
+            if track.hand_center is not None:
+                x, y = track.hand_center
+                self.tracks[j] = replace(track, hand_center=(x + dx, y + dy))
+        self._unpalmed = []
 
     def track(self, index: int, frame: np.ndarray) -> FrameTrack:
         """The tracks of one frame."""
@@ -493,8 +523,16 @@ class FrameTracker:
         if watch is not None and obj_center is not None:
             watch.zero_object_pixels(frame, prob, step, (x, y, w, h))
         hand = self.tracker.update(prob, excluded)
-        cx, cy = (float(v) * step + self.offset for v in hand.center)
-        center = None if hand.lost else (cx, cy)
+        if hand.lost:
+            self.palm.reset()
+            center = None
+        else:
+            palm = self.palm.update(prob, hand.box, hand.center)
+            center = (float(palm[0]) * step + self.offset, float(palm[1]) * step + self.offset)
+            if self._unpalmed and self.palm.read:
+                self._palms_read += 1
+                if self._palms_read >= PALM_SETTLE_FRAMES:
+                    self._palm_backfilled((palm - hand.center) * step)
         bx, by, bw, bh = hand.box
         self.hand_box = None if hand.lost else (bx * step, by * step, bw * step, bh * step)
         self.near = self._near()

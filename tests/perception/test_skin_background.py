@@ -76,7 +76,7 @@ def test_webcam_scene_of_pale_skin_is_tracked(tmp_path: Path) -> None:
 
     def precision(config: TrackConfig) -> float:
         result = track_video(path, template_bgr=template, config=config)
-        error = np.hypot(*(result.camera.center - truth.hand_center).T)
+        error = np.hypot(*(result.camera.center - truth.palm_center).T)
         return float(np.mean(np.nan_to_num(error, nan=np.inf) <= 20.0))
 
     assert precision(TrackConfig()) >= 0.9

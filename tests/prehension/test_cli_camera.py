@@ -193,7 +193,7 @@ def test_track_hand_option(short_video: tuple[Path, Path, VideoTruth]) -> None:
     frames = json.loads(result.stdout)["frames"]
     found = [f["hand"] for f in frames]
     hits = [h is not None and np.hypot(h["x"] - x, h["y"] - y) <= 20
-            for h, (x, y) in zip(found, truth.hand_center, strict=True)]
+            for h, (x, y) in zip(found, truth.palm_center, strict=True)]
     assert np.mean(hits) >= 0.9
     bad = run("track", video, "--hand", "both")
     assert bad.exit_code == 2 and "both" in bad.output

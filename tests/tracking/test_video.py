@@ -53,7 +53,7 @@ CASES = [
 
 
 def precision_at(result: TrackResult, truth: VideoTruth, px: float = 20.0) -> float:
-    error = np.hypot(*(result.camera.center - truth.hand_center).T)
+    error = np.hypot(*(result.camera.center - truth.palm_center).T)
     return float(np.mean(np.nan_to_num(error, nan=np.inf) <= px))
 
 
@@ -95,10 +95,23 @@ def test_plain_videos_meet_acceptance(tracked) -> None:
 @pytest.mark.parametrize("variant", ["bare-forearm", "second-hand", "skin-box", "brown-mug"])
 def test_hard_variants_keep_the_hand(tracked, variant: str) -> None:
     (result, truth), = [v for k, v in tracked.items() if k.startswith(variant)]
-    # brown-mug: 0.78 since the skin model is set against the scene (0.84 with
-    # the hue model alone): over the mug glazed near skin hue the top grasp's
-    # centre is 20-30 px from the palm's for a dozen frames
-    assert precision_at(result, truth) >= (0.75 if variant == "brown-mug" else 0.8)
+    # against the palm (the window's centre before it: 0.52-0.79, brown-mug
+    # 0.36); brown-mug 0.59: over the mug glazed near skin hue its own skin is
+    # zeroed under the hand, and the window holds the fingers only
+    assert precision_at(result, truth) >= (0.55 if variant == "brown-mug" else 0.8)
+
+
+@pytest.mark.parametrize("variant", ["plain", "bare-forearm"])
+def test_an_open_hand_is_reported_at_its_palm(tmp_path: Path, variant: str) -> None:
+    # fingers spread while the hand reaches: the window's centre, reported
+    # before, lies towards the fingers (0.79 and 0.52 of the frames within
+    # 20 px of the palm on 5874d67); on a bare forearm the window is the
+    # distal end's
+    path = tmp_path / f"{variant}.mp4"
+    truth = simulate_video(path, "pick-and-lift", "side", 2, 1, 5,
+                           VideoConfig(variant=variant, motion=SHORT, finger_spread=0.3))
+    result = track_video(path, template_bgr=object_template())
+    assert precision_at(result, truth) >= 0.95
 
 
 def test_webcam_scenes_keep_the_hand_and_find_the_cup(tracked) -> None:
@@ -300,7 +313,7 @@ def test_a_push_of_the_other_hand_after_the_task_does_not_rewrite_the_task(
     assert result.grasp_frame is not None and abs(result.grasp_frame - truth.grasp_frame) <= 6
     # the reach, the grasp and the transport stay the acting hand's (0.913:
     # the last frames before the release, where the cup slows, are the push's)
-    error = np.hypot(*(result.camera.center - truth.hand_center).T)[:motion.release_frame]
+    error = np.hypot(*(result.camera.center - truth.palm_center).T)[:motion.release_frame]
     assert np.mean(np.nan_to_num(error, nan=np.inf) <= 20) >= 0.85
 
 
@@ -385,7 +398,7 @@ def test_a_cup_found_again_while_held_keeps_the_hand_in_the_skin_map(tmp_path: P
                            VideoConfig(variant="brown-mug", look="drawn"))
     result = track_video(path, template_bgr=cv2.imread(str(template_path(path))))
     release = slice(truth.release_frame, truth.release_frame + 13)
-    error = np.hypot(*(result.camera.center[release] - truth.hand_center[release]).T)
+    error = np.hypot(*(result.camera.center[release] - truth.palm_center[release]).T)
     assert float(np.mean(np.nan_to_num(error, nan=np.inf) <= 20.0)) >= 0.6
 
 
@@ -419,7 +432,7 @@ def test_no_hand_is_reported_on_static_clutter_before_the_hand_comes_in(
     first_seen = int(np.argmin(away))
     assert result.grasp_frame is not None and result.grasp_frame > first_seen
     assert abs(result.grasp_frame - truth.grasp_frame) <= 6
-    error = np.hypot(*(result.camera.center - truth.hand_center).T)[~away]
+    error = np.hypot(*(result.camera.center - truth.palm_center).T)[~away]
     assert float(np.mean(np.nan_to_num(error, nan=np.inf) <= 20.0)) >= 0.8
 
 
@@ -435,7 +448,7 @@ def test_the_window_leaves_a_board_of_skin_colour_the_hand_rested_on(tmp_path: P
                            VideoConfig(variant="clutter", look="drawn"))
     assert "under" in draw_scene_places(2)
     result = track_video(path, template_bgr=cv2.imread(str(template_path(path))))
-    error = np.hypot(*(result.camera.center - truth.hand_center).T)
+    error = np.hypot(*(result.camera.center - truth.palm_center).T)
     held = np.nan_to_num(error, nan=np.inf)[truth.grasp_frame : truth.release_frame] <= 20.0
     assert held.mean() >= 0.25, held.mean()
 
