@@ -551,4 +551,8 @@ class FrameTracker:
         self.tracks.append(track)
         if self.confirmed and center is not None:
             self.last_seen = center
+        elif center is not None and self.provisional_from is None:
+            # the CAMShift tracker found a blob by itself (the chooser had
+            # none to take): as provisional as one taken for its skin and shape
+            self.provisional_from = len(self.tracks) - 1
         return track

@@ -16,7 +16,7 @@ import cv2
 import numpy as np
 import pytest
 
-from datasets._video_motion import MotionConfig, OtherHand, _hold_then, plan_motion
+from datasets._video_motion import MotionConfig, OtherHand, VideoMotion, _hold_then, plan_motion
 from datasets.session import Phase
 from datasets.synthetic_video import (
     VideoConfig,
@@ -434,6 +434,28 @@ def test_no_hand_is_reported_on_static_clutter_before_the_hand_comes_in(
     assert abs(result.grasp_frame - truth.grasp_frame) <= 6
     error = np.hypot(*(result.camera.center - truth.palm_center).T)[~away]
     assert float(np.mean(np.nan_to_num(error, nan=np.inf) <= 20.0)) >= 0.8
+
+
+@pytest.mark.parametrize(("variant", "places", "seed"),
+                         [("clutter", ("wall", "door"), 0), ("webcam", (), 4)])
+def test_no_hand_is_reported_in_a_video_the_hand_never_enters(
+        tmp_path: Path, variant: str, places: tuple[str, ...], seed: int) -> None:
+    # the reviewer's scenes: a wooden panel on the wall was the hand on 90 of
+    # 90 frames, the table's far edge on 20 - found by the CAMShift tracker's
+    # own search, which the provisional rule did not cover (main e424c28)
+    from datasets.synthetic_video import draw_look, draw_scene
+
+    config = draw_look(VideoConfig(variant=variant, look="drawn"),
+                       np.random.default_rng(100 + seed))
+    config = draw_scene(config, np.random.default_rng(200 + seed))
+    if places:
+        config = replace(config, clutter=places, clutter_seed=300 + seed)
+    motion = VideoMotion.from_hand_path(np.tile([-400.0, 1100.0], (90, 1)), stage(config))
+    path = tmp_path / "nohand.mp4"
+    render_video(path, motion, config)
+    result = track_video(path, template_bgr=object_template(config))
+    assert not np.isfinite(result.camera.center).any()
+    assert result.grasp_frame is None
 
 
 def test_the_window_leaves_a_board_of_skin_colour_the_hand_rested_on(tmp_path: Path) -> None:
