@@ -215,6 +215,16 @@ def distal_end(
     return Candidate(center, box, mass * step * step)
 
 
+def skin_distance(skin: np.ndarray, close: np.ndarray) -> np.ndarray:
+    """Each pixel's distance (px) to the nearest pixel that is not skin, in a
+    0/1 ``skin`` mask closed by the kernel ``close`` first (the skin map of a
+    textured hand is speckled), with a zero border (the mask's edge is not
+    skin going on): its peak is the palm, the widest part of a hand."""
+    closed = np.zeros((skin.shape[0] + 2, skin.shape[1] + 2), np.uint8)
+    closed[1:-1, 1:-1] = cv2.morphologyEx(skin, cv2.MORPH_CLOSE, close)
+    return cv2.distanceTransform(closed, cv2.DIST_L2, 3)[1:-1, 1:-1]
+
+
 def palm_center(
     prob: np.ndarray, region: Box, limits: HandLimits, skin_threshold: int, min_blob_px: int,
 ) -> Candidate | None:
@@ -230,11 +240,7 @@ def palm_center(
     skin = (patch >= skin_threshold).astype(np.uint8)
     if cv2.countNonZero(skin) < min_blob_px:
         return None
-    # the skin map of a textured hand is speckled: close the holes first, and
-    # give it a zero border (the region's edge is not skin going on)
-    closed = np.zeros((skin.shape[0] + 2, skin.shape[1] + 2), np.uint8)
-    closed[1:-1, 1:-1] = cv2.morphologyEx(skin, cv2.MORPH_CLOSE, _CLOSE_5)
-    dist = cv2.distanceTransform(closed, cv2.DIST_L2, 3)[1:-1, 1:-1]
+    dist = skin_distance(skin, _CLOSE_5)
     _, radius, _, (px, py) = cv2.minMaxLoc(dist)
     if radius < 2 or 2 * radius > float(limits.mean_size.min()):
         return None  # no skin, or wider than a hand: not a palm

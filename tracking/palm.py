@@ -26,6 +26,7 @@ import cv2
 import numpy as np
 
 from perception.constraints import Box, HandLimits, clip_box
+from tracking.forearm import skin_distance
 
 _CLOSE_3 = np.ones((3, 3), np.uint8)
 
@@ -104,9 +105,7 @@ def palm_peak(prob: np.ndarray, region: Box, skin_threshold: int,
     if w <= 0 or h <= 0:
         return None
     skin = (prob[y : y + h, x : x + w] >= skin_threshold).astype(np.uint8)
-    padded = np.zeros((h + 2, w + 2), np.uint8)
-    padded[1:-1, 1:-1] = cv2.morphologyEx(skin, cv2.MORPH_CLOSE, _CLOSE_3)
-    dist = cv2.distanceTransform(padded, cv2.DIST_L2, 3)[1:-1, 1:-1]
+    dist = skin_distance(skin, _CLOSE_3)
     if near is None:
         _, radius, _, (px, py) = cv2.minMaxLoc(dist)
     else:
