@@ -34,7 +34,20 @@ def read_image(path: str | os.PathLike[str], what: str) -> np.ndarray:
         data = np.fromfile(path, np.uint8)
     except OSError as exc:
         raise ImageReadError(f"{path}: expected {what}, cannot read it ({exc.strerror})") from exc
-    image = cv2.imdecode(data, cv2.IMREAD_COLOR) if data.size else None
+    image = _decode(data) if data.size else None
     if image is None:
         raise ImageReadError(f"{path}: expected {what}, found undecodable data")
     return image
+
+
+def _decode(data: np.ndarray) -> np.ndarray | None:
+    """``cv2.imdecode`` with OpenCV's own log silenced: a damaged file is one
+    line of ours, not a decoder's WARN lines before it ("PNG input buffer is
+    incomplete")."""
+    logging = cv2.utils.logging
+    level = logging.getLogLevel()
+    logging.setLogLevel(logging.LOG_LEVEL_SILENT)
+    try:
+        return cv2.imdecode(data, cv2.IMREAD_COLOR)
+    finally:
+        logging.setLogLevel(level)

@@ -131,6 +131,19 @@ def test_unreadable_template_file_names_it(tmp_path):
         ObjectLocator.from_image_file(bad)
 
 
+def test_truncated_template_is_one_error_and_no_decoder_log(tmp_path, cup, capfd):
+    # OpenCV's PNG decoder logs "PNG input buffer is incomplete" to the
+    # process's stderr before failing: the user sees only our one line
+    whole = tmp_path / "whole.png"
+    cv2.imwrite(str(whole), cup)
+    cut = tmp_path / "cut.png"
+    cut.write_bytes(whole.read_bytes()[:300])
+    capfd.readouterr()
+    with pytest.raises(PerceptionError, match=r"cut\.png: .*undecodable"):
+        ObjectLocator.from_image_file(cut)
+    assert capfd.readouterr().err == ""
+
+
 def test_template_file_round_trip(tmp_path, cup):
     cv2.imwrite(str(tmp_path / "cup.png"), cup)
     locator = ObjectLocator.from_image_file(tmp_path / "cup.png")
