@@ -97,8 +97,8 @@ class _Tracked:
               help="OUT.mcap: write the camera track as an MCAP session (usable by train); "
                    "any other OUT is a folder of <video stem>.mcap (one per VIDEO).")
 @click.option("--annotate", type=click.Path(path_type=Path),
-              help="OUT.mp4: write the video with the tracks drawn on it; any other OUT is "
-                   "a folder of <video stem>.mp4 (one per VIDEO).")
+              help="OUT.mp4 (or .avi, .mov, .mkv): write the video with the tracks drawn on "
+                   "it; any other OUT is a folder of <video stem>.mp4 (one per VIDEO).")
 @click.option("--skin", "skin_image", type=click.Path(exists=True, path_type=Path),
               help="Image of skin only (or a saved skin model .json) when the video shows "
                    "no face.")
