@@ -71,6 +71,12 @@ def union(a: Box, b: Box) -> Box:
     return (x0, y0, x1 - x0, y1 - y0)
 
 
+def intersection(a: Box, b: Box) -> Box:
+    """The overlap of two boxes (empty: zero width or height), px."""
+    x0, y0 = max(a[0], b[0]), max(a[1], b[1])
+    x1, y1 = min(a[0] + a[2], b[0] + b[2]), min(a[1] + a[3], b[1] + b[3])
+    return (x0, y0, max(0, x1 - x0), max(0, y1 - y0))
+
 def continues_beyond(prob: np.ndarray, box: Box, threshold: float) -> bool:
     """Whether skin crosses the window's edge (cheap: the four border lines).
 

@@ -195,6 +195,8 @@ class HandChooser:
         self._switch = Streak(config.switch_frames)  # another blob moved, the tracked one still
         self._kernel = np.ones((3, 3), np.uint8)
         self._hand_area = float(np.prod(limits.mean_size)) * 0.6  # a hand fills ~60 % of its box
+        #: the least moving skin of a mover, frame px
+        self._mover_area = config.mover_hand_area * self._hand_area
 
     def _to_scene(self, box: Box) -> Box:
         s = self.config.scene_step
@@ -337,7 +339,7 @@ class HandChooser:
             moving = labels[self.moving[y : y + h, x : x + w] & skin[y : y + h, x : x + w]]
             counts = np.bincount(moving, minlength=self._label_count)
             counts[0] = 0
-            least = c.mover_hand_area * self._hand_area / (c.scene_step * c.scene_step)
+            least = self._mover_area / (c.scene_step * c.scene_step)
             active = counts >= 0.25 * least
             if active.any():
                 resting[y : y + h, x : x + w] &= ~active[labels]
@@ -390,8 +392,7 @@ class HandChooser:
     def movers(self, avoid: Box | None = None) -> list[Blob]:
         """The candidate blobs whose moving skin is at least ``mover_hand_area``
         of a hand's area (``avoid`` as in :meth:`first`)."""
-        least = self.config.mover_hand_area * self._hand_area
-        return [b for b in self._candidates(avoid) if b.moving >= least]
+        return [b for b in self._candidates(avoid) if b.moving >= self._mover_area]
 
     def tracked_label(self, tracked: Box) -> int:
         """The label of the blob holding most of the skin in the tracked
@@ -410,7 +411,7 @@ class HandChooser:
         start - has none). Only for the blobs of the last observed frame."""
         s = self.config.scene_step
         moved = int(np.count_nonzero(self.moved_ever[self.labels == blob.label])) * s * s
-        return moved >= self.config.mover_hand_area * self._hand_area
+        return moved >= self._mover_area
 
     def window_motion(self, tracked: Box) -> tuple[int, int, int]:
         """The tracked blob (:meth:`tracked_label`, -1 when none) and, in the
@@ -432,7 +433,7 @@ class HandChooser:
         differs from the background."""
         _, moving, _ = self.window_motion(tracked)
         s = self.config.scene_step
-        return moving * s * s >= self.config.mover_hand_area * self._hand_area
+        return moving * s * s >= self._mover_area
 
     def _hand_likeness(self, blob: Blob) -> float:
         """Higher for a blob the size of a hand that does not fill its box."""

@@ -26,7 +26,7 @@ import cv2
 import numpy as np
 
 from perception.constraints import Box, HandLimits, clip_box
-from tracking.forearm import skin_distance
+from tracking.forearm import centered, intersection, skin_distance
 
 _CLOSE_3 = np.ones((3, 3), np.uint8)
 
@@ -178,8 +178,7 @@ class PalmFollower:
         if merged and expected is not None:
             # the hand-sized box around it: the merged skin does not move it
             side = SEARCH_HAND_SIZES * float(mean.max())
-            region = _intersection(window, clip_box(
-                (expected[0] - side / 2, expected[1] - side / 2, side, side), frame_size))
+            region = intersection(window, centered(expected, np.array([side, side]), frame_size))
         else:
             # a little beyond the window: it may end across the palm (a
             # window that shrank onto the fingers)
@@ -214,9 +213,3 @@ class PalmFollower:
         self._offset, self.palm, self._merged = offset, palm, merged
         return palm
 
-
-def _intersection(a: Box, b: Box) -> Box:
-    """The overlap of two boxes (empty: zero width or height), px."""
-    x0, y0 = max(a[0], b[0]), max(a[1], b[1])
-    x1, y1 = min(a[0] + a[2], b[0] + b[2]), min(a[1] + a[3], b[1] + b[3])
-    return (x0, y0, max(0, x1 - x0), max(0, y1 - y0))
