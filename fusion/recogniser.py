@@ -449,8 +449,14 @@ class TaskRecogniser:
         ------
         FusionError
             When the trial has none of the model's feature families.
+
+        A trial of no step (a camera track in which the hand was never seen)
+        holds no evidence: its recognition is the prior, undecided, with no
+        step and no model's posterior.
         """
         self._check()
+        if not len(trial.names):
+            return self._prior()
         every = self._log_likelihoods(trial)
         lls = {m: v for m, v in every.items() if m in self.used_}
         if not lls:
@@ -498,6 +504,16 @@ class TaskRecogniser:
             weights=dict(self.weights_),
             history=history,
         )
+
+    def _prior(self) -> Recognition:
+        """The recognition of a trial of no step: the prior, undecided."""
+        prior = RecursiveBayes(self.classes_, self.config.threshold,
+                               min_probability=self.config.min_probability).posterior
+        best = int(np.argmax(prior))
+        return Recognition(
+            target=self.target, label=self.classes_[best], confidence=float(prior[best]),
+            decided=False, decided_at_step=None, steps=(), models={},
+            weights=dict(self.weights_), history=np.zeros((0, len(self.classes_))))
 
     # -- persistence --------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:

@@ -25,6 +25,7 @@ from prehension._cli_common import (
     overwrite_option,
     progress_callback,
     stream_paths,
+    warn_nothing_seen,
     warn_outside,
     workers_option,
 )
@@ -189,6 +190,7 @@ def track(videos: tuple[Path, ...], object_image: Path | None, out: Path | None,
                                       stride, calibration)
             if classified is not None:
                 warn_outside(classified.input, classified.outside)
+                warn_nothing_seen(classified.input, classified.nothing_seen)
             lines.extend(_track_lines(video, done, as_json, (drawn, target)))
     for line in lines:
         click.echo(line)

@@ -160,6 +160,15 @@ def warn_outside(name: str, outside: Sequence[str]) -> None:
                    f"({'; '.join(outside)}): the result may mean nothing", err=True)
 
 
+def warn_nothing_seen(name: str, nothing_seen: bool) -> None:
+    """Warn on stderr that no hand was seen in ``name``'s camera track, so its
+    classification is the prior, undecided
+    (:attr:`prehension.pipeline.Classification.nothing_seen`); nothing otherwise."""
+    if nothing_seen:
+        click.echo(f"prehension: warning: {name}: no hand was seen (the camera track holds "
+                   "fewer than 2 hand positions): no step, the prior, undecided", err=True)
+
+
 def keep_file_name_bytes() -> None:
     """Print a file name that is not UTF-8 (Python holds its bytes as lone
     surrogates) as the bytes it has, as ``ls`` does, instead of failing."""

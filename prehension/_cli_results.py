@@ -22,6 +22,7 @@ from prehension._cli_common import (
     overwrite_option,
     progress,
     read_sessions,
+    warn_nothing_seen,
     workers_option,
 )
 from prehension.cli_recognise import FOLDS
@@ -58,9 +59,11 @@ def plot(session_path: Path, model_path: Path | None, out: Path, overwrite: bool
 
     SESSION is one .mcap file, raw session folder, .traj file or Liberty log.
     """
+    import numpy as np
+
     from datasets.loader import load_session
     from prehension import pipeline, plots
-    from tasks.errors import TaskError
+    from tasks.errors import NoHandSeen, TaskError
     from tasks.phases import segment_phases
     from tasks.steps import hand_trajectory
 
@@ -69,7 +72,13 @@ def plot(session_path: Path, model_path: Path | None, out: Path, overwrite: bool
     plan.add(out)
     session = load_session(session_path)
     model = pipeline.Model.load(model_path) if model_path is not None else None
-    t, points = hand_trajectory(session)
+    try:
+        t, points = hand_trajectory(session)
+    except NoHandSeen:
+        assert session.camera is not None
+        # no hand seen: the frames' times, no trajectory drawn
+        t = session.camera.t
+        points = np.full((len(t), 2), np.nan)
     try:
         segmentation = segment_phases(session)
         phases, events, method = segmentation.phases, segmentation.events, segmentation.method
@@ -77,7 +86,9 @@ def plot(session_path: Path, model_path: Path | None, out: Path, overwrite: bool
         phases, events, method = session.truth_phases, session.truth_events, "ground truth"
     recognition = None
     if model is not None:
-        recognition = pipeline.classify(model, session, name=str(session_path)).recognition
+        classified = pipeline.classify(model, session, name=str(session_path))
+        warn_nothing_seen(classified.input, classified.nothing_seen)
+        recognition = classified.recognition
     figure = plots.session_figure(session, t, points, phases, events, recognition)
     with plan:
         plan.stage(out).write_bytes(plots.figure_bytes(figure, plots.FORMATS[out.suffix.lower()]))

@@ -25,6 +25,7 @@ from prehension._cli_common import (
     overwrite_option,
     progress,
     read_sessions,
+    warn_nothing_seen,
     warn_outside,
     workers_option,
 )
@@ -86,16 +87,20 @@ def train(data: tuple[str, ...], target: str, model_path: str, method: str, step
     started = time.perf_counter()
     model = pipeline.train(sessions, target, method=method, steps=_steps(method, steps),
                            progress=lambda items, label, total: progress(items, label, total))
+    if model.left_out:
+        click.echo(f"prehension: warning: {', '.join(model.left_out)}: no hand was seen (the "
+                   "camera track holds fewer than 2 hand positions): left out of the training",
+                   err=True)
     with plan:
         model.save(plan.stage(model_path))
     summary = {"input": list(data), "model": model_path, "target": target,
                "classes": list(model.classes),
-               "sessions": len(sessions), "models": list(model.recogniser.model_names()),
+               "sessions": model.n_sessions, "models": list(model.recogniser.model_names()),
                "weights": model.recogniser.weights_, "seconds": time.perf_counter() - started}
     if as_json:
         emit_json(summary)
         return
-    click.echo(f"trained {target} model on {len(sessions)} sessions "
+    click.echo(f"trained {target} model on {model.n_sessions} sessions "
                f"({', '.join(model.classes)}) -> {model_path}")
     weights = ", ".join(f"{k} {v:.2f}" for k, v in model.recogniser.weights_.items())
     click.echo(f"models: {', '.join(model.recogniser.model_names())}; entropy weights: {weights}")
@@ -107,6 +112,9 @@ def _print_recognition(result: pipeline.Classification) -> None:
     click.echo(f"{result.input}: {r.target} = {r.label} ({100 * r.confidence:.1f} %), "
                f"{'decided' if r.decided else 'undecided'}"
                f"{f' at step {r.decided_at_step}' if r.decided_at_step else ''}")
+    if not r.steps:
+        click.echo("  no step: no hand was seen, the posterior is the prior")
+        return
     header = f"  {'step':>4}  {'phase':<10} {'t_end':>7}  " + "  ".join(f"{c:>16}" for c in classes)
     click.echo(header)
     for s in r.steps:
@@ -174,6 +182,7 @@ def classify(model_path: str, inputs: tuple[str, ...], object_image: str | None,
     truths: list[str | None] = []
     for (result, truth, _, _), output in zip(done, outputs, strict=True):
         warn_outside(result.input, result.outside)
+        warn_nothing_seen(result.input, result.nothing_seen)
         truths.append(truth)
         hits.append(truth == result.label if truth is not None else False)
         if as_json:

@@ -30,6 +30,7 @@ import numpy as np
 from datasets.fields import Fields
 from datasets.session import Session
 from fusion.errors import FusionError, ModelMismatchError
+from tasks.errors import NoHandSeen
 from tasks.steps import hand_trajectory
 
 #: Units of the hand positions of each modality (docs/formats.md#units-and-frames).
@@ -84,7 +85,10 @@ def _extent(points: np.ndarray) -> float:
 
 
 def _measure(session: Session) -> tuple[float, float]:
-    t, points = hand_trajectory(session)
+    try:
+        t, points = hand_trajectory(session)
+    except NoHandSeen:
+        return 0.0, 0.0  # no hand seen: nothing that could lie beyond the training
     return (float(t[-1] - t[0]) if len(t) else 0.0), _extent(points)
 
 

@@ -37,7 +37,7 @@ from prehension.pipeline import (
     train,
 )
 from tasks.errors import TaskError
-from tasks.steps import StepConfig, hand_trajectory
+from tasks.steps import StepConfig, hand_seen, hand_trajectory
 
 __all__ = [
     "BASELINE_DT_S", "BASELINE_PREFIXES", "EARLY_FRACTIONS", "EARLY_SECONDS", "CV_SEED",
@@ -202,7 +202,8 @@ def evaluate_fold(
         for key in keys:
             try:
                 result = model.recogniser.classify(model.features(cut(s, key)))
-                posterior = result.history[-1]
+                # no step (no hand seen in a camera track): the undecided prior
+                posterior = result.history[-1] if len(result.history) else uniform
                 if key == ("fraction", 1.0):
                     decided.append(result.decided)
             except (TaskError, FusionError):
@@ -211,23 +212,29 @@ def evaluate_fold(
                 if key == ("fraction", 1.0):
                     decided.append(False)
             posteriors[key].append(posterior)
-    train_labels = [x.labels[target] for x in train_sessions]
-    longest = max(float(np.ptp(hand_trajectory(x)[0])) for x in train_sessions)
+    # the peer learns from, and judges, the sessions with a hand trajectory; one
+    # with no hand seen gets the first class, as the undecided prior does
+    learned = [x for x in train_sessions if hand_seen(x)]
+    flags = [hand_seen(x) for x in test_sessions]
+    seen = [x for x, flag in zip(test_sessions, flags, strict=True) if flag]
+    longest = max(float(np.ptp(hand_trajectory(x)[0])) for x in learned)
     n_points = int(np.ceil(longest / BASELINE_DT_S)) + 1
     peer = NearestNeighbour(n_points=n_points).fit(
-        [_peer_series(x, f, n_points) for x in train_sessions for f in BASELINE_PREFIXES],
-        [y for y in train_labels for _ in BASELINE_PREFIXES])
+        [_peer_series(x, f, n_points) for x in learned for f in BASELINE_PREFIXES],
+        [x.labels[target] for x in learned for _ in BASELINE_PREFIXES])
     baseline: dict[tuple[str, float], tuple[str, ...]] = {}
     for kind, value in keys:
         if kind == "fraction":
-            series = [_peer_series(x, value, n_points) for x in test_sessions]
+            series = [_peer_series(x, value, n_points) for x in seen]
         else:
             series = []
-            for x in test_sessions:
+            for x in seen:
                 t, points = hand_trajectory(x)
                 k = max(2, int(np.searchsorted(t, t[0] + value + 1e-12, side="right")))
                 series.append(on_time_grid(t[:k], points[:k], BASELINE_DT_S, n_points))
-        baseline[kind, value] = tuple(peer.predict(series))
+        judged = iter(peer.predict(series) if series else [])
+        baseline[kind, value] = tuple(next(judged) if flag else model.classes[0]
+                                      for flag in flags)
     return FoldResult(model.classes, tuple(x.labels[target] for x in test_sessions),
                       tuple(decided), {k: np.stack(v) for k, v in posteriors.items()}, baseline)
 

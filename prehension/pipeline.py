@@ -185,6 +185,10 @@ class Model:
     grasp_model : GraspTypeModel or None
         Glove grasp types learned from the training sessions' flexure.
     n_sessions : int
+        The sessions learned from.
+    left_out : tuple of str
+        The training sessions left out because they hold no step (camera tracks
+        in which no hand was seen); not saved with the model.
     """
 
     recogniser: TaskRecogniser
@@ -192,6 +196,7 @@ class Model:
     domain: InputDomain
     grasp_model: GraspTypeModel | None = None
     n_sessions: int = 0
+    left_out: tuple[str, ...] = ()
 
     @property
     def target(self) -> str:
@@ -306,6 +311,9 @@ def train(
 ) -> Model:
     """Learn a model for ``target`` from labelled sessions.
 
+    A camera track in which no hand was seen holds no evidence: it is left
+    out of the learning (:attr:`Model.left_out`).
+
     Raises
     ------
     DatasetError
@@ -327,17 +335,24 @@ def train(
         # k-means on an evenly spaced sample: its cost stays bounded for large datasets
         step = max(1, len(frames) // GRASP_TYPE_SAMPLE_FRAMES)
         grasp_model = GraspTypeModel().fit(frames[::step])
-    features, prefixes = [], []
+    features, prefixes, learned, left_out = [], [], [], []
     for s in show(sessions, "features", len(sessions)):
-        features.append(extract_steps(s, config, grasp_model=grasp_model))
+        steps_of = extract_steps(s, config, grasp_model=grasp_model)
+        if not steps_of.n_steps:
+            left_out.append(s.name)  # a camera track with no hand seen: no evidence
+            continue
+        learned.append(s)
+        features.append(steps_of)
         # sessions whose steps in progress are phases also learn from their prefixes
         prefixes.append(extract_prefixes(s, config, grasp_model=grasp_model))
+    sessions = learned
     labels = [s.labels[target] for s in sessions]
     subjects = [s.labels.get("subject") for s in sessions]
     groups = [str(v) for v in subjects] if all(v is not None for v in subjects) else None
     learner = TaskRecogniser(target, recogniser or recogniser_config(method)).fit(
         features, labels, groups, prefixes if any(prefixes) else None)
-    return Model(learner, config, InputDomain.of(sessions), grasp_model, len(sessions))
+    return Model(learner, config, InputDomain.of(sessions), grasp_model, len(sessions),
+                 tuple(left_out))
 
 
 def general_trajectories(
@@ -385,6 +400,12 @@ class Classification:
     @property
     def label(self) -> str:
         return self.recognition.label
+
+    @property
+    def nothing_seen(self) -> bool:
+        """No step at all: a camera track in which the hand was never seen
+        (:class:`tasks.errors.NoHandSeen`), classified as the prior, undecided."""
+        return not self.recognition.steps
 
     @property
     def decided_at_step(self) -> int | None:
@@ -456,7 +477,10 @@ def seen_until(session: Session, seconds: float | None) -> Session:
 
 
 def session_start(session: Session) -> float:
-    """Time of the session's first hand sample, s (what ``--until`` counts from)."""
+    """Time of the session's first hand sample, s (what ``--until`` counts from); of
+    a camera track, its first frame (where the hand was seen or not)."""
+    if session.tracker is None and session.camera is not None and len(session.camera.t):
+        return float(session.camera.t[0])
     return float(hand_trajectory(session)[0][0])
 
 

@@ -25,7 +25,7 @@ from prehension.parallel import Workers
 from tasks.errors import TaskError
 from tasks.generalize import generalize
 from tasks.phases import segment_phases
-from tasks.steps import hand_trajectory
+from tasks.steps import hand_seen, hand_trajectory
 
 #: Example sessions drawn per class.
 EXAMPLES_PER_CLASS = 1
@@ -102,7 +102,9 @@ def build_report(
         "there), against the 1-NN peer baseline trained on prefixes of every length.")
     add("per_subject.png", plots.per_fold_figure(evaluation.per_fold, evaluation.accuracy, what),
         f"Accuracy on each held-out {what}.")
-    examples = _examples(sessions, target)
+    # the pictures of trajectories need a hand trajectory (a camera track may hold none)
+    drawable = [s for s in sessions if hand_seen(s)]
+    examples = _examples(drawable, target)
     drawn = []
     for s in examples:
         t, points = hand_trajectory(s)
@@ -128,7 +130,7 @@ def build_report(
     general, trials = {}, {}
     for value in sorted({s.labels[target] for s in sessions}):
         paths = []
-        for s in sessions:
+        for s in drawable:
             if s.labels[target] == value:
                 _, pts = hand_trajectory(s)
                 paths.append(pts - pts[0])

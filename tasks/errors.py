@@ -13,7 +13,9 @@ from __future__ import annotations
 
 from datasets.errors import NotFittedError, PrehensionError
 
-__all__ = ["MissingStream", "NoContact", "NotFittedError", "TaskError", "TrajectoryTooShort"]
+__all__ = [
+    "MissingStream", "NoContact", "NoHandSeen", "NotFittedError", "TaskError", "TrajectoryTooShort",
+]
 
 
 class TaskError(PrehensionError):
@@ -73,3 +75,28 @@ class NoContact(TaskError):
     """A multimodal session shows no contact yet: the grip force never rises and
     the object never moves (a whole recording without a grasp, or one cut
     during the reach)."""
+
+
+class NoHandSeen(TaskError):
+    """A camera track in which the hand was seen on fewer than 2 frames: a video
+    where the hand never showed (or never became the tracked hand), or one cut
+    before it did. There is no hand trajectory, but the recording is valid: it
+    classifies as the prior, undecided (:func:`tasks.steps.extract_steps` gives
+    it no step).
+
+    Parameters
+    ----------
+    session : str
+        The session's name (or the input it came from).
+    frames : int
+        The frames of the camera track.
+    seen : int
+        The frames with a hand position (0 or 1).
+    """
+
+    def __init__(self, session: str, frames: int, seen: int) -> None:
+        self.session = session
+        self.frames = frames
+        self.seen = seen
+        super().__init__(f"{session}: the camera track holds fewer than 2 hand positions "
+                         f"({seen} of {frames} frames): no hand trajectory")

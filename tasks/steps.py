@@ -79,7 +79,7 @@ from tasks.curvature import (
     curvature_3d,
     object_curvature,
 )
-from tasks.errors import NoContact, TaskError, TrajectoryTooShort
+from tasks.errors import NoContact, NoHandSeen, TaskError, TrajectoryTooShort
 from tasks.fingers import grip_aperture
 from tasks.grasp_types import GraspTypeModel
 from tasks.kinematic_phases import OnlineStopConfig, online_stops
@@ -95,7 +95,7 @@ from tasks.preprocess import RESCALE_MODES, mean_filter, rescale_transform
 __all__ = [
     "CANONICAL_PHASES", "DESCRIPTOR_NAMES", "DURATION_EDGES_S", "MIN_SAMPLES", "N_DESCRIPTORS",
     "PREFIX_EVERY_S", "SEQUENCE_COLUMNS", "STEP_LAYOUTS", "StepConfig", "StepFeatures",
-    "extract_prefixes", "extract_steps", "hand_trajectory", "resolve_layout",
+    "extract_prefixes", "extract_steps", "hand_seen", "hand_trajectory", "resolve_layout",
 ]
 
 #: The hand's position and its start among the descriptors (:attr:`StepFeatures.displacement`).
@@ -237,6 +237,14 @@ class StepFeatures:
     complete: np.ndarray | None = None
     open_ended: bool = False
 
+    @classmethod
+    def nothing_seen(cls, layout: str) -> StepFeatures:
+        """No step at all: a camera track in which the hand was never seen
+        (:class:`~tasks.errors.NoHandSeen`), a valid recording that holds no
+        evidence; the recogniser gives it the prior, undecided."""
+        return cls(layout, (), np.zeros(0), {}, np.zeros((0, N_DESCRIPTORS)), (),
+                   np.zeros(0, dtype=bool))
+
     @property
     def n_steps(self) -> int:
         return len(self.names)
@@ -284,6 +292,9 @@ def hand_trajectory(session: Session) -> tuple[np.ndarray, np.ndarray]:
 
     Raises
     ------
+    NoHandSeen
+        A camera track with fewer than 2 hand positions (no trajectory to
+        interpolate; :func:`extract_steps` reads it as no step).
     TaskError
         When the session has neither a tracker nor a camera stream.
     """
@@ -295,7 +306,7 @@ def hand_trajectory(session: Session) -> tuple[np.ndarray, np.ndarray]:
         center = cam.center.astype(float).copy()
         ok = np.isfinite(center).all(axis=1)
         if ok.sum() < 2:
-            raise TaskError(f"{session.name}: the camera track holds fewer than 2 hand positions")
+            raise NoHandSeen(session.name, len(center), int(ok.sum()))
         idx = np.arange(len(center))
         for k in range(2):
             center[:, k] = np.interp(idx, idx[ok], center[ok, k])
@@ -303,6 +314,16 @@ def hand_trajectory(session: Session) -> tuple[np.ndarray, np.ndarray]:
     raise TaskError(
         f"{session.name}: no tracker or camera stream; a hand trajectory is needed to classify"
     )
+
+
+def hand_seen(session: Session) -> bool:
+    """Whether :func:`hand_trajectory` has a trajectory to give: False for a
+    camera track with fewer than 2 hand positions (:class:`~tasks.errors.NoHandSeen`)."""
+    try:
+        hand_trajectory(session)
+    except NoHandSeen:
+        return False
+    return True
 
 
 def resolve_layout(session: Session, config: StepConfig) -> str:
@@ -338,16 +359,27 @@ def extract_steps(
     -------
     StepFeatures
         In the ``period`` and ``phases`` layouts the complete steps and the step
-        in progress; in the ``slices`` layout the complete steps only.
+        in progress; in the ``slices`` layout the complete steps only. No step
+        at all (:meth:`StepFeatures.nothing_seen`) for a camera track of at
+        least :data:`MIN_SAMPLES` frames in which the hand was seen on fewer
+        than 2: the video is as valid as a tracker log cut before the hand
+        moved, and a user filming expects "undecided", so the rule of
+        :data:`MIN_SAMPLES` counts the frames, not the hand positions.
 
     Raises
     ------
     TaskError
         No hand trajectory; :class:`~tasks.errors.TrajectoryTooShort` with fewer
-        than :data:`MIN_SAMPLES` samples, or (``slices``) too few to filter and
-        slice.
+        than :data:`MIN_SAMPLES` samples (frames), or (``slices``) too few to
+        filter and slice.
     """
-    t, raw = hand_trajectory(session)
+    try:
+        t, raw = hand_trajectory(session)
+    except NoHandSeen as unseen:
+        if unseen.frames < MIN_SAMPLES:
+            raise TrajectoryTooShort(f"{session.name}: camera track", MIN_SAMPLES,
+                                     unseen.frames, "any evidence") from None
+        return StepFeatures.nothing_seen(resolve_layout(session, config))
     if len(t) < MIN_SAMPLES:
         raise TrajectoryTooShort(f"{session.name}: hand trajectory", MIN_SAMPLES, len(t),
                                  "any evidence")
@@ -394,7 +426,10 @@ def extract_prefixes(
     """
     if resolve_layout(session, config) != "phases":
         return []
-    t, raw = hand_trajectory(session)
+    try:
+        t, raw = hand_trajectory(session)
+    except NoHandSeen:
+        return []  # no hand seen: nothing to learn from any prefix
     cuts = [float(c) for c in np.arange(t[0] + every_s, t[-1], every_s)]
     tracker = session.tracker
     has_force = session.tactile is not None and session.tactile.samples > 0
