@@ -13,8 +13,9 @@ import sys
 import time
 
 #: The benchmark modules, in the order RESULTS.md lists them.
-MODULES = ("bench_startup", "bench_liberty", "bench_mcap", "bench_track", "bench_classify",
-           "bench_online", "bench_methods", "bench_video_recognition", "bench_domain")
+MODULES = ("bench_startup", "bench_liberty", "bench_mcap", "bench_track", "bench_palm",
+           "bench_classify", "bench_online", "bench_methods", "bench_video_recognition",
+           "bench_domain")
 
 
 def run(names: tuple[str, ...] = MODULES) -> None:
