@@ -317,9 +317,7 @@ class FrameTracker:
             # Provisional until the track moves: one taken for its skin and
             # shape alone, or for differing from a background learned while
             # an arm covered it
-            self.confirmed = not lost_long or self.last_seen is not None and \
-                float(np.hypot(blob.center[0] - self.last_seen[0],
-                               blob.center[1] - self.last_seen[1])) <= reach
+            self.confirmed = not lost_long or self._where_last_seen(blob.center)
             self.provisional_from = None if self.confirmed else index
             self.palm.reset()
             if not lost_long:
@@ -331,6 +329,15 @@ class FrameTracker:
             # was taken: CAMShift wandering over a poster has no motion, skin an
             # arm uncovered does not go anywhere
             self.confirmed, self.provisional_from = True, None
+
+    def _where_last_seen(self, center: Any) -> bool:
+        """Whether ``center`` (frame px) is within a hand length of where the
+        confirmed hand was last seen (False when it never was)."""
+        if self.last_seen is None:
+            return False
+        reach = float(self.chooser.limits.mean_size.max())
+        return float(np.hypot(center[0] - self.last_seen[0],
+                              center[1] - self.last_seen[1])) <= reach
 
     def _moved(self, frames: int) -> float:
         """How far the track's hand moved over the last ``frames`` frames, px
@@ -522,6 +529,7 @@ class FrameTracker:
                               else self.start_box, (x, y, w, h))
         if watch is not None and obj_center is not None:
             watch.zero_object_pixels(frame, prob, step, (x, y, w, h))
+        lost_for = self.tracker.lost_frames
         hand = self.tracker.update(prob, excluded)
         if hand.lost:
             self.palm.reset()
@@ -548,6 +556,13 @@ class FrameTracker:
             hand_center=center,
             object_inliers=0 if watch is None or obj_center is None else watch.inliers,
         )
+        if lost_for and center is not None and self.confirmed and \
+                not self._where_last_seen(center):
+            # the CAMShift tracker found a blob by itself after losing the hand,
+            # away from where it was last seen (a door or a wall once the hand
+            # has left the view): provisional, as the chooser's takes after a
+            # long loss are, until it moves
+            self.confirmed, self.provisional_from = False, None
         self.tracks.append(track)
         if self.confirmed and center is not None:
             self.last_seen = center
