@@ -16,7 +16,9 @@ Renders labelled 640 x 480, 30 fps trials with :mod:`datasets.synthetic_video`
   cardboard and warm posters at drawn places, half the time with the hand
   entering from off-frame: a frame without the hand in view is right when
   the track reports none; and ``open-hand``, fingers spread, half of them on
-  a bare forearm, 12 videos), every video with a look of
+  a bare forearm, 12 videos; ``plain-object``, a single-colour mug, a wooden
+  block or a skin-hued box with few SIFT keypoints, under webcam conditions,
+  12 videos), every video with a look of
   its own (``look="drawn"``: its own cup or box, whose template the locator
   gets, skin tone, hand size, clothes, table, wall and light; the 56 videos
   before ``moving-hand`` also tabled by object and skin tone): precision@20 px of the hand
@@ -58,6 +60,7 @@ from datasets.synthetic_video import (
     CLUTTER,
     MOVING_HAND,
     OPEN_HAND,
+    PLAIN_OBJECT,
     VideoConfig,
     VideoTruth,
     object_template,
@@ -96,6 +99,11 @@ CLUTTERED = [(s, task, grasp) for s in range(3) for task in ("pick-and-place", "
 #: was): every task x grasp for three subjects.
 OPEN = [(s, task, grasp) for s in range(3) for task in ("pick-and-place", "pick-and-lift")
         for grasp in ("top", "side")]
+#: A plain object (a single-colour mug, a wooden block, a skin-hued box: few
+#: SIFT keypoints) under webcam conditions (after the open hand, which it
+#: leaves as it was): every task x grasp for three subjects.
+PLAIN_OBJECTS = [(s, task, grasp) for s in range(3) for task in ("pick-and-place", "pick-and-lift")
+                 for grasp in ("top", "side")]
 
 
 def best_of(fn: Callable[[], object], repeats: int = REPEATS) -> float:
@@ -204,6 +212,11 @@ def render_accuracy_videos(folder: Path, look: str = "drawn",
         truth = simulate_video(path, task, grasp, subject, 1, seed,
                                VideoConfig(variant=OPEN_HAND, look=look))
         videos.append((OPEN_HAND, path, truth))
+    for subject, task, grasp in PLAIN_OBJECTS:
+        path = folder / f"{PLAIN_OBJECT}_{subject}_{task}_{grasp}.mp4"
+        truth = simulate_video(path, task, grasp, subject, 1, seed,
+                               VideoConfig(variant=PLAIN_OBJECT, look=look))
+        videos.append((PLAIN_OBJECT, path, truth))
     return videos
 
 
@@ -225,7 +238,7 @@ def accuracy(videos: list[tuple[str, Path, VideoTruth]]) -> None:
         result = track_video(path, template_bgr=template_for(path, truth))
         score = scores(result, truth)
         by_variant.setdefault(variant, []).append(score)
-        if variant in (MOVING_HAND, CLUTTER, OPEN_HAND):
+        if variant in (MOVING_HAND, CLUTTER, OPEN_HAND, PLAIN_OBJECT):
             continue  # the table by look stays that of the 56 videos before them
         for group in look_group(truth):
             by_look.setdefault(group, []).append(score)
@@ -369,7 +382,8 @@ def main(parts: tuple[str, ...] = ("process", "speed", "accuracy", "predictors")
             print()
         if "predictors" in parts:
             predictors([v for v in videos
-                        if v[0] not in ("hard", "webcam", MOVING_HAND, CLUTTER, OPEN_HAND)])
+                        if v[0] not in ("hard", "webcam", MOVING_HAND, CLUTTER, OPEN_HAND,
+                                        PLAIN_OBJECT)])
 
 
 if __name__ == "__main__":

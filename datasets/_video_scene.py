@@ -129,6 +129,8 @@ def tone_skin(bgr: np.ndarray, lightness: float, warmth: float) -> np.ndarray:
     return toned.reshape(bgr.shape)
 
 
+#: Objects with too few keypoints for SIFT (:func:`plain_object_picture`).
+PLAIN_OBJECTS = ("mug", "block", "beige-box")
 #: Letters printed on a simulated box (its brand name and small print).
 _LETTERS = "ABCDEFGHKLMNPRSTUVWXYZ0123456789"
 
@@ -187,6 +189,67 @@ def box_picture(seed: int, aspect: float, skin_hued: bool, hue_of_skin: float
     return image, alpha
 
 
+#: A plain object's template is photographed on a plain backdrop of this grey
+#: level (a sheet of paper behind it), BGR.
+_BACKDROP_BGR = (214.0, 218.0, 222.0)
+
+
+def plain_object_picture(kind: str, aspect: float, seed: int, hue_of_skin: float,
+                         skin_bgr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A plain object, few keypoints on it: BGR and alpha, the area of the cup photograph.
+
+    ``"mug"``: the cup's outline in one colour (white half of the time, else
+    any hue, saturation 60-200), shaded as a cylinder lit from one side, on a
+    plain backdrop; ``"block"``: a wooden block (grain, a knot or two) of
+    width / height ``aspect``; ``"beige-box"``: a plain box near the
+    subject's skin colour (hue within 8, saturation and value x0.7-1.2), a
+    darker edge. What a person grabs from a desk that is not a printed package.
+    """
+    rng = np.random.default_rng([seed, 37])
+    if kind == "mug":
+        alpha = _cup_alpha((300, 260))
+        h, w = alpha.shape
+        if rng.random() < 0.5:
+            base = np.full(3, rng.uniform(200.0, 245.0))
+        else:
+            hsv = np.array([[[rng.uniform(0, 180), rng.uniform(60, 200), rng.uniform(120, 230)]]],
+                           np.uint8)
+            base = cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)[0, 0].astype(np.float64)
+        xx = np.arange(w, dtype=np.float64)[None, :]
+        light = rng.uniform(0.3, 0.7)  # where across the body the light falls
+        shade = 0.78 + 0.22 * np.cos(np.clip((xx / w - light) * 2.2, -np.pi / 2, np.pi / 2))
+        body = base[None, None] * shade[..., None] * np.ones((h, 1, 1))
+        inside = np.zeros((h, w), np.uint8)  # the rim's inside, in shadow
+        cv2.ellipse(inside, (125, 100), (100, 74), 0, 0, 360, 1, -1)
+        body[inside > 0] *= 0.8
+        ground = np.array(_BACKDROP_BGR) * rng.uniform(0.9, 1.05)
+        image = body * alpha[..., None] + ground[None, None] * (1 - alpha[..., None])
+        if aspect != 1.0:
+            size = (int(round(w * np.sqrt(aspect))), int(round(h / np.sqrt(aspect))))
+            image = cv2.resize(image, size, interpolation=cv2.INTER_AREA)
+            alpha = cv2.resize(alpha, size, interpolation=cv2.INTER_AREA)
+    else:
+        w, h = int(round(279 * np.sqrt(aspect))), int(round(279 / np.sqrt(aspect)))
+        alpha = np.zeros((h, w), np.float32)
+        alpha[1:-1, 1:-1] = 1.0
+        if kind == "block":
+            wood = np.array([[[rng.uniform(10, 20), rng.uniform(110, 170), rng.uniform(120, 200)]]],
+                            np.uint8)
+            base = cv2.cvtColor(wood, cv2.COLOR_HSV2BGR)[0, 0].astype(np.float64)
+            return clutter_picture("wood", w, h, base, rng), alpha
+        pixel = np.clip(np.asarray(skin_bgr, np.float64), 0, 255).astype(np.uint8).reshape(1, 1, 3)
+        hue, sat, val = (float(v) for v in cv2.cvtColor(pixel, cv2.COLOR_BGR2HSV)[0, 0])
+        hsv = np.array([[[(hue_of_skin + rng.uniform(-8, 8)) % 180,
+                          np.clip(sat * rng.uniform(0.7, 1.2), 0, 255),
+                          np.clip(val * rng.uniform(0.7, 1.2), 0, 255)]]], np.uint8)
+        base = cv2.cvtColor(hsv, cv2.COLOR_HSV2BGR)[0, 0].astype(np.float64)
+        yy = np.arange(h, dtype=np.float64)[:, None, None]
+        image = base[None, None] * (1.04 - 0.08 * yy / h) * np.ones((1, w, 1))
+        cv2.rectangle(image, (0, 0), (w - 1, h - 1), tuple(float(c) for c in 0.8 * base), 4)
+    noise = rng.normal(0, 2, image.shape)
+    return np.clip(cv2.GaussianBlur(image, (0, 0), 0.8) + noise, 0, 255).astype(np.uint8), alpha
+
+
 def object_picture(kind: str, turn_deg: float, aspect: float, seed: int, skin_hued: bool,
                    assets: SceneAssets, palette: np.ndarray | None = None
                    ) -> tuple[np.ndarray, np.ndarray]:
@@ -195,11 +258,15 @@ def object_picture(kind: str, turn_deg: float, aspect: float, seed: int, skin_hu
     ``kind`` ``"cup"``: the cup photograph, its colours turned by ``turn_deg``
     round the grey axis (or glazed at skin hue, ``skin_hued``: the palette's),
     stretched to width / height ``aspect`` times its own at the same area;
-    ``"box"``: :func:`box_picture`.
+    ``"box"``: :func:`box_picture`; one of :data:`PLAIN_OBJECTS`:
+    :func:`plain_object_picture`.
     """
-    hue = skin_hue(palette if palette is not None else assets.skin_palette)
+    skin = palette if palette is not None else assets.skin_palette
+    hue = skin_hue(skin)
     if kind == "box":
         return box_picture(seed, aspect, skin_hued, hue)
+    if kind in PLAIN_OBJECTS:
+        return plain_object_picture(kind, aspect, seed, hue, np.median(skin, axis=0))
     alpha = assets.cup_alpha
     if skin_hued:
         bgr = assets.mug_bgr if palette is None else \

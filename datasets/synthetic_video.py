@@ -81,7 +81,12 @@ CLUTTER = "clutter"
 #: grasp), on a sleeved or a bare forearm (its own variant, so that the scenes
 #: drawn before it stay the same).
 OPEN_HAND = "open-hand"
-VARIANTS = ("plain", *DISTRACTORS, "hard", "webcam", "combined", MOVING_HAND, CLUTTER, OPEN_HAND)
+#: A plain object with too few keypoints for SIFT - a single-colour mug, a
+#: wooden block, a skin-hued box - filmed under ``webcam`` conditions (its own
+#: variant, drawn from its own seeds, so that the scenes drawn before it stay the same).
+PLAIN_OBJECT = "plain-object"
+VARIANTS = ("plain", *DISTRACTORS, "hard", "webcam", "combined", MOVING_HAND, CLUTTER, OPEN_HAND,
+            PLAIN_OBJECT)
 #: Where the resting second hand lies: beside the start, on the way to the cup, far.
 SECOND_HAND_PLACES = ("beside", "between", "far")
 #: Where the acting arm enters the frame.
@@ -89,8 +94,9 @@ ENTRIES = ("bottom", "left")
 #: How the room, the subject and the object look: the shipped ``fixed`` look,
 #: or one ``drawn`` per video (:func:`draw_look`).
 LOOKS = ("fixed", "drawn")
-#: The object on the table: the cup photograph, or a printed box.
-OBJECT_KINDS = ("cup", "box")
+#: The object on the table: the cup photograph, a printed box, or a plain
+#: object (:data:`datasets._video_scene.PLAIN_OBJECTS`).
+OBJECT_KINDS = ("cup", "box", *scene.PLAIN_OBJECTS)
 TASKS = ("pick-and-place", "pick-and-lift")
 GRASPS = ("top", "side")
 #: File name of the SIFT template written beside a video dataset.
@@ -318,6 +324,8 @@ def draw_scene(config: VideoConfig, rng: np.random.Generator) -> VideoConfig:
     webcam on a desk shows, not tuned to the tracker. With ``look="drawn"``
     every variant also draws its look (:func:`draw_look`).
     """
+    if config.variant == PLAIN_OBJECT:
+        return _draw_plain_object(config, rng)
     if config.look == "drawn":
         config = draw_look(config, np.random.default_rng(rng.integers(2**63)))
     if config.variant == "combined":
@@ -356,6 +364,19 @@ def draw_scene(config: VideoConfig, rng: np.random.Generator) -> VideoConfig:
         exposure_change=float(rng.uniform(-0.2, 0.2)), blur_sigma=float(rng.uniform(0.7, 1.6)),
         noise_sigma=float(rng.uniform(3.0, 5.0)), jpeg_quality=int(rng.integers(35, 71)),
         motion=replace(config.motion, still_s=still))
+
+
+def _draw_plain_object(config: VideoConfig, rng: np.random.Generator) -> VideoConfig:
+    """A :data:`PLAIN_OBJECT` scene: the ``webcam`` conditions, drawn from a
+    generator of its own (not the ``webcam`` video's of the same trial), and
+    one of :data:`datasets._video_scene.PLAIN_OBJECTS` (a third of the time
+    each), a block's or a box's width / height 0.6-1.6, a mug's 0.8-1.25."""
+    own = np.random.default_rng([int(rng.integers(2**31)), 23])
+    filmed = draw_scene(replace(config, variant="webcam"), own)
+    kind = scene.PLAIN_OBJECTS[int(own.integers(len(scene.PLAIN_OBJECTS)))]
+    aspect = float(own.uniform(0.8, 1.25) if kind == "mug" else own.uniform(0.6, 1.6))
+    return replace(filmed, variant=PLAIN_OBJECT, object_kind=kind, object_turn_deg=0.0,
+                   object_aspect=aspect, object_seed=int(own.integers(2**31)))
 
 
 def _draw_clutter(config: VideoConfig, rng: np.random.Generator) -> VideoConfig:
