@@ -20,6 +20,7 @@ import numpy as np
 
 from perception.errors import TooFewFeatures
 from perception.image_file import read_image
+from perception.outline import OutlineLocator, flat
 
 #: A smaller object in the frame holds fewer keypoints: it needs only this many
 #: inliers per px of its size (square root of its outline's area), but at
@@ -34,7 +35,9 @@ RANSAC_REPROJ_PX = 5.0
 #: threshold, which halves the median centre error on compressed video; the
 #: refit is used only if it keeps the inliers a detection needs.
 REFINE_REPROJ_PX = 1.0
-#: Fewest keypoints the template must have.
+#: Fewest keypoints a template needs for SIFT: one with fewer (a plain mug, a
+#: wooden block, a plain box) is located by its colour and outline alone
+#: (:mod:`perception.outline`), and refused only when it is one flat colour.
 MIN_TEMPLATE_FEATURES = 20
 #: Each reduced template is also taken blurred by these Gaussian sigmas, px,
 #: and the keypoints pooled: a webcam frame is soft and compressed, and a sharp
@@ -158,6 +161,11 @@ class SiftConfig:
         RANSAC inliers the coarse pass needs to propose a box (5; matches are
         one to one first). A wrong box costs only a search in it: the
         full-resolution detection still needs ``min_inliers``.
+    outline : bool
+        When SIFT does not find the object (or the template has fewer than
+        :data:`MIN_TEMPLATE_FEATURES` keypoints, when SIFT is not tried), look
+        for a region of its colour and outline (:mod:`perception.outline`;
+        True).
     upscale : float
         The small-object pass: when neither template is found, a box where
         the object may be (proposed by its look, :data:`PROPOSE_SCALE`; or the
@@ -176,6 +184,7 @@ class SiftConfig:
     coarse_scale: float = 0.5
     coarse_min_inliers: int = 5
     upscale: float = 2.0
+    outline: bool = True
 
     def __post_init__(self) -> None:
         if not 0 < self.ratio < 1:
@@ -207,12 +216,17 @@ class ObjectDetection:
         RANSAC inliers supporting the homography.
     homography : ndarray, shape (3, 3)
         Template pixels to frame pixels.
+    by_outline : bool
+        Found by its colour and outline (:mod:`perception.outline`), not by
+        SIFT: ``inliers`` is 0 and the outline is the template's rectangle,
+        scaled.
     """
 
     center: np.ndarray
     corners: np.ndarray
     inliers: int
     homography: np.ndarray
+    by_outline: bool = False
 
 
 def _grey(image: np.ndarray) -> np.ndarray:
@@ -284,7 +298,8 @@ class ObjectLocator:
     Raises
     ------
     TooFewFeatures
-        The template has fewer than :data:`MIN_TEMPLATE_FEATURES` keypoints.
+        The template has fewer than :data:`MIN_TEMPLATE_FEATURES` keypoints
+        and is one flat colour (nothing to locate it by).
     ValueError
         ``template_bgr`` is not a 2D or 3-channel uint8 image.
     """
@@ -308,11 +323,16 @@ class ObjectLocator:
         self._small: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
         self._views = [self._keypoints(grey)]
         points, descriptors = self._views[0]
-        if len(points) < MIN_TEMPLATE_FEATURES:
+        #: the template has keypoints enough for SIFT (else only its outline is looked for)
+        self.keypoints = len(points)
+        self.by_sift = self.keypoints >= MIN_TEMPLATE_FEATURES
+        if not self.by_sift and (flat(template) or not config.outline):
             raise TooFewFeatures(
                 f"{name}: expected at least {MIN_TEMPLATE_FEATURES} SIFT keypoints "
-                f"in the object template, found {len(points)}"
-            )
+                f"in the object template, or a colour and an outline to find it by, "
+                f"found {len(points)} keypoints" + (" in one flat colour" if config.outline
+                                                    else ""))
+        self._outline = OutlineLocator(template, config.mirrored) if config.outline else None
         self.template_points, self.template_descriptors = points, descriptors
         self.template_corners = np.array([[0, 0], [w, 0], [w, h], [0, h]], np.float64)
         self.template_center = np.array([w / 2.0, h / 2.0])
@@ -395,7 +415,10 @@ class ObjectLocator:
         The plain template is tried first, then the mirrored one; the frame's
         keypoints are found once for both. When neither is found the search is
         repeated on the frame (or ``roi``) enlarged by ``SiftConfig.upscale``,
-        for an object too small in the image to hold enough keypoints.
+        for an object too small in the image to hold enough keypoints. When
+        SIFT does not find it (or the template has too few keypoints for it),
+        a region of its colour and outline is looked for
+        (``SiftConfig.outline``).
 
         Parameters
         ----------
@@ -409,6 +432,37 @@ class ObjectLocator:
             None when the object is not in view: too few ratio-test matches or
             inliers, or an implausible homography.
         """
+        found = self._locate_by_sift(frame_bgr, roi) if self.by_sift else None
+        if found is None and self._outline is not None and frame_bgr.ndim == 3:
+            found = self._locate_by_outline(frame_bgr, roi)
+        return found
+
+    def outline_fill(self, frame_bgr: np.ndarray, box: tuple[int, int, int, int]) -> float:
+        """How much of the object's outline over ``box`` (x, y, w, h px) still
+        shows its colour, 0-1 (:meth:`perception.outline.OutlineLocator.fill_at`):
+        a check, between detections, that an object found by its outline
+        (``ObjectDetection.by_outline``) is still where it is followed."""
+        if self._outline is None or frame_bgr.ndim != 3:
+            return 0.0
+        return self._outline.fill_at(frame_bgr, box)
+
+    def _locate_by_outline(self, frame_bgr: np.ndarray,
+                           roi: tuple[int, int, int, int] | None) -> ObjectDetection | None:
+        """The object as a region of its colour and outline (:mod:`perception.outline`)."""
+        assert self._outline is not None
+        match = self._outline.locate(frame_bgr, roi)
+        if match is None:
+            return None
+        x, y, w, h = match.box
+        tw, th = self.template_corners[2]
+        homography = np.array([[w / tw, 0.0, x], [0.0, h / th, y], [0.0, 0.0, 1.0]])
+        corners = np.array([[x, y], [x + w, y], [x + w, y + h], [x, y + h]], np.float64)
+        return ObjectDetection(center=np.array([x + w / 2.0, y + h / 2.0]), corners=corners,
+                               inliers=0, homography=homography, by_outline=True)
+
+    def _locate_by_sift(self, frame_bgr: np.ndarray,
+                        roi: tuple[int, int, int, int] | None) -> ObjectDetection | None:
+        """:meth:`locate` by SIFT alone."""
         grey = _grey(frame_bgr)
         features: dict[tuple[tuple[int, int, int, int] | None, float], _Features] = {}
 

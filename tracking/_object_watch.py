@@ -73,6 +73,27 @@ NO_LOOK = -4 * SAME_COLOUR_LEVELS - 255
 #: While the hand is away and the object was last seen unmoved, it is followed
 #: only every this many frames: nothing else moves it.
 FAR_CHECK_EVERY = 5
+#: An object found by its outline (``by_outline``: a plain one, no texture to
+#: follow inside it) is followed with its box grown by this many object sizes
+#: on each side: its edges against the table are what the template sees.
+OUTLINE_FOLLOW_MARGIN = 0.2
+#: An object found by its outline is lost to the following (covered, or gone
+#: from where it is followed, whose table the grown box still matches) when
+#: its colour fills less than this fraction of its outline as at the detection.
+OUTLINE_KEPT = 0.5
+#: An object found by its outline is not where the hand window is (a resting
+#: hand of a skin-hued object's colour), nor where the face is: not within the
+#: face box grown by this many face sizes on each side (hair above it, the
+#: neck below; a skin-hued or blond object's colour is the face's or the hair's).
+FACE_MARGIN = 0.6
+
+
+def _inside(point: np.ndarray, box: Box | None) -> bool:
+    """Whether ``point`` (px) lies in ``box`` (x, y, w, h px; False for None)."""
+    if box is None:
+        return False
+    x, y, w, h = box
+    return bool(x <= point[0] <= x + w and y <= point[1] <= y + h)
 
 
 def _outline_size(corners: np.ndarray) -> float:
@@ -93,8 +114,15 @@ class ObjectWatch:
     """
 
     def __init__(self, locator: Locator, frame_size: tuple[int, int],
-                 skin: Callable[[np.ndarray], np.ndarray] | None = None):
+                 skin: Callable[[np.ndarray], np.ndarray] | None = None,
+                 face: Box | None = None):
         self.locator = locator
+        #: the face box (px): an object found by its outline is not there
+        self.face = face
+        #: some detection was made (the object was found in the video)
+        self.found_ever = False
+        self._by_outline = False  # the detection followed was by outline
+        self._outline_fill = 0.0  # its colour's fill of its outline then
         #: the skin mask (bool) of a BGR patch: when given, only the object's
         #: own skin is in the look (:meth:`keep_own_skin`); None: the whole box
         self.skin = skin
@@ -173,12 +201,21 @@ class ObjectWatch:
             roi = clip_box((x - grow, y - grow, w + 2 * grow, h + 2 * grow), self.frame_size)
         self._last_try = index
         found = self.locator.locate(frame, roi=roi)
+        if found is None and roi is not None and self._by_outline:
+            # a plain object is looked for by its outline in the whole frame at
+            # a tenth of SIFT's cost: where the hand set it down, once it is away
+            found = self.locator.locate(frame)
         if found is None:
             return
         corners = np.asarray(found.corners, dtype=np.float64).reshape(4, 2)
         size = _outline_size(corners)
         if size <= 0:
             return
+        by_outline = bool(getattr(found, "by_outline", False))
+        if by_outline and (self._at_face(corners.mean(axis=0))
+                           or _inside(corners.mean(axis=0), hand)):
+            return
+        self._by_outline = by_outline
         if self._first_size and abs(size / self._first_size - 1.0) > MAX_SIZE_CHANGE:
             return
         self._first_size = self._first_size or size
@@ -189,14 +226,40 @@ class ObjectWatch:
         self._derived_of = None
         self.inliers = int(found.inliers)
         self._last_detect = self._last_good = index
-        self._take_template(frame)
+        self.found_ever = True
+        self._take_template(frame, OUTLINE_FOLLOW_MARGIN * size if by_outline else 0.0)
+        if by_outline:
+            fill = getattr(self.locator, "outline_fill", None)
+            self._outline_fill = 0.0 if fill is None or self.box is None else \
+                float(fill(frame, self.box))
         self._take_look(frame, hand_near, hand)
 
-    def _take_template(self, frame: np.ndarray) -> None:
+    def _shows_colour(self, frame: np.ndarray) -> bool:
+        """Whether the followed outline still shows the object's colour
+        (:data:`OUTLINE_KEPT`); True for a locator that cannot tell."""
+        fill = getattr(self.locator, "outline_fill", None)
+        box = self.box
+        if fill is None or box is None:
+            return True
+        return bool(fill(frame, box) >= OUTLINE_KEPT * self._outline_fill)
+
+    def _at_face(self, point: np.ndarray) -> bool:
+        """Whether ``point`` (px) lies in the face box grown by :data:`FACE_MARGIN`."""
+        if self.face is None:
+            return False
+        x, y, w, h = self.face
+        grow_x, grow_y = FACE_MARGIN * w, FACE_MARGIN * h
+        return bool(x - grow_x <= point[0] <= x + w + grow_x
+                    and y - grow_y <= point[1] <= y + h + grow_y)
+
+    def _take_template(self, frame: np.ndarray, margin: float = 0.0) -> None:
         box = self.box
         if box is None:
             return
         x, y, w, h = box
+        if margin > 0:
+            x, y, w, h = clip_box((x - margin, y - margin, w + 2 * margin, h + 2 * margin),
+                                  self.frame_size)
         grey = cv2.cvtColor(frame[y : y + h, x : x + w], cv2.COLOR_BGR2GRAY)
         s = FOLLOW_SCALE
         small = cv2.resize(grey, None, fx=s, fy=s, interpolation=cv2.INTER_AREA)
@@ -410,6 +473,8 @@ class ObjectWatch:
             self._last_good = index
             return
         score = self._follow(frame)
+        if self._by_outline and score >= FOLLOW_MIN_NCC and not self._shows_colour(frame):
+            score = 0.0
         self._last_follow = index
         self._unmoved = score >= UNCHANGED_NCC
         if score >= FOLLOW_MIN_NCC:

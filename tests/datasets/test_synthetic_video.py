@@ -417,3 +417,28 @@ def test_an_open_hand_spreads_its_fingers_and_its_palm_is_the_truth(tmp_path):
     # the fingers close with the grip: at the hold the two hands are one
     held = slice(truth.grasp_frame, truth.release_frame)
     np.testing.assert_allclose(truth.hand_center[held], plain.hand_center[held], atol=0.5)
+
+
+def test_a_plain_object_scene_has_few_keypoints_and_webcam_conditions_of_its_own():
+    """``plain-object``: a single-colour mug, a wooden block or a skin-hued box,
+    filmed as webcams film; its draws are its own, not the ``webcam`` video's."""
+    from perception.sift import MIN_TEMPLATE_FEATURES, ObjectLocator
+
+    drawn = [draw_scene(VideoConfig(variant="plain-object", look="drawn"),
+                        np.random.default_rng(k)) for k in range(12)]
+    assert {c.object_kind for c in drawn} == set(_video_scene.PLAIN_OBJECTS)
+    assert {c.mirror for c in drawn} == {True, False} and all(c.jpeg_quality < 80 for c in drawn)
+    webcam = [draw_scene(VideoConfig(variant="webcam", look="drawn"), np.random.default_rng(k))
+              for k in range(12)]
+    assert all(p.jpeg_quality != w.jpeg_quality or p.blur_sigma != w.blur_sigma
+               for p, w in zip(drawn, webcam, strict=True))
+    keypoints = []
+    for config in drawn:
+        try:
+            keypoints.append(ObjectLocator(object_template(config)).keypoints)
+        except Exception:  # noqa: BLE001 - a flat template would be refused
+            keypoints.append(-1)
+    assert min(keypoints) >= 0  # none is one flat colour
+    assert sum(k < MIN_TEMPLATE_FEATURES for k in keypoints) >= 4, keypoints
+    with pytest.raises(ValueError, match="object_kind"):
+        VideoConfig(object_kind="vase")

@@ -75,11 +75,13 @@ def test_finds_the_cup_under_rotation_and_scale(cup, angle, scale):
 
 def test_an_object_seen_upside_down_is_refused_unless_allowed(cup):
     # a print of symmetric letters and a barcode matches its mirror image
-    # turned upside down: an object on a desk is never seen so
+    # turned upside down: an object on a desk is never seen so (SIFT's gate;
+    # the outline pass, which finds the cup's colours here, is left out)
     scene = textured_scene(np.random.default_rng(5))
     affine = paste_similarity(scene, cup, 180.0, 0.6, (360.0, 250.0))
-    assert ObjectLocator(cup, SiftConfig(mirrored=False)).locate(scene) is None
-    found = ObjectLocator(cup, SiftConfig(upright=False, mirrored=False)).locate(scene)
+    assert ObjectLocator(cup, SiftConfig(mirrored=False, outline=False)).locate(scene) is None
+    found = ObjectLocator(cup, SiftConfig(upright=False, mirrored=False,
+                                          outline=False)).locate(scene)
     h, w = cup.shape[:2]
     assert found is not None
     assert np.hypot(*(found.center - affine @ np.array([w / 2, h / 2, 1.0]))) < 3.0
@@ -115,11 +117,15 @@ def test_finds_the_cup_in_a_simulated_video_frame(tmp_path):
     assert np.hypot(*(found.center - truth.object_center[0])) < 3.0
 
 
-def test_template_without_texture_raises():
+def test_a_template_of_one_flat_colour_raises():
     flat = np.full((120, 120, 3), 128, np.uint8)
-    cv2.rectangle(flat, (30, 30), (90, 90), (40, 40, 40), -1)
+    with pytest.raises(TooFewFeatures, match="flat: expected at least 20 SIFT"):
+        ObjectLocator(flat, name="flat")
+    square = flat.copy()
+    cv2.rectangle(square, (30, 30), (90, 90), (40, 40, 40), -1)
     with pytest.raises(TooFewFeatures, match="plain-square: expected at least 20 SIFT"):
-        ObjectLocator(flat, name="plain-square")
+        ObjectLocator(square, SiftConfig(outline=False), name="plain-square")
+    assert not ObjectLocator(square).by_sift  # located by its outline instead
 
 
 def test_unreadable_template_file_names_it(tmp_path):
@@ -246,10 +252,11 @@ def test_a_soft_compressed_small_or_mirrored_cup_is_found(cup, scale, mirror):
     # a selfie view mirrors the cup; webcam softness and JPEG 40 cost keypoints;
     # a cup of about 90 px holds few (issue 8: never found before)
     frame, center = _webcam_view(cup, np.random.default_rng(7), scale, mirror)
-    found = ObjectLocator(cup).locate(frame)
+    found = ObjectLocator(cup, SiftConfig(outline=False)).locate(frame)
     assert found is not None and np.hypot(*(found.center - center)) < 6.0
     if mirror:
-        assert ObjectLocator(cup, SiftConfig(mirrored=False)).locate(frame) is None
+        # SIFT alone: the outline pass finds the cup's colours here too
+        assert ObjectLocator(cup, SiftConfig(mirrored=False, outline=False)).locate(frame) is None
 
 
 def test_fewer_inliers_are_needed_for_a_smaller_object():
@@ -287,6 +294,7 @@ def test_a_small_soft_squashed_cup_is_found_by_the_enlarged_search(tmp_path, see
     ok, frame = capture.read()
     capture.release()
     template = object_template(config)
-    assert ok and ObjectLocator(template, SiftConfig(upscale=1.0)).locate(frame) is None
-    found = ObjectLocator(template).locate(frame)
+    assert ok and ObjectLocator(template, SiftConfig(upscale=1.0, outline=False)).locate(
+        frame) is None
+    found = ObjectLocator(template, SiftConfig(outline=False)).locate(frame)
     assert found is not None and np.hypot(*(found.center - truth.object_center[0])) < 3.0

@@ -165,3 +165,75 @@ def test_only_the_own_skin_of_an_object_that_is_not_skin_coloured_is_zeroed() ->
     watch.zero_object_pixels(seen, prob)
     assert prob[212, 340] == 200  # the fingers stay
     assert prob[275, 350] == 0  # the coffee is zeroed
+
+
+def _plain_box_scene(rng: np.random.Generator, box: bool = True,
+                     shift: tuple[int, int] = (0, 0)) -> np.ndarray:
+    """A grey table with strokes and, at (300, 220) + ``shift``, a plain orange box 90 x 70."""
+    frame = np.clip(rng.normal(118, 3, (SIZE[1], SIZE[0], 3)), 0, 255).astype(np.uint8)
+    lines = np.random.default_rng(0)
+    for _ in range(60):
+        x, y = int(lines.integers(0, SIZE[0])), int(lines.integers(0, SIZE[1]))
+        end = (x + int(lines.integers(-30, 30)), y + int(lines.integers(-30, 30)))
+        cv2.line(frame, (x, y), end, (80, 90, 85), 2)
+    if box:
+        x, y = 300 + shift[0], 220 + shift[1]
+        cv2.rectangle(frame, (x, y), (x + 89, y + 69), (40, 120, 200), -1)
+        cv2.rectangle(frame, (x, y), (x + 89, y + 69), (30, 95, 160), 2)
+    return cv2.GaussianBlur(frame, (0, 0), 0.8)
+
+
+def test_a_plain_object_is_found_followed_kept_while_covered_and_dropped_when_gone() -> None:
+    # issue 8: a template with too few SIFT keypoints located nothing
+    from perception.sift import ObjectLocator
+
+    template = np.full((124, 160, 3), (40, 120, 200), np.uint8)
+    cv2.rectangle(template, (0, 0), (159, 123), (30, 95, 160), 3)
+    locator = ObjectLocator(template)
+    assert not locator.by_sift
+    rng = np.random.default_rng(1)
+    watch = ObjectWatch(locator, SIZE)
+    watch.step(0, _plain_box_scene(rng), hand_near=False)
+    assert watch.center is not None and watch.found_ever
+    assert np.hypot(*(watch.center - (345.0, 255.0))) < 4.0, watch.center
+    start = watch.center.copy()
+    # moved by the hand: followed by its edges, though nothing inside it has texture
+    watch.step(1, _plain_box_scene(rng, shift=(6, -4)), hand_near=True)
+    assert np.allclose(watch.center, start + (6, -4), atol=1.5), watch.center - start
+    moved = watch.center.copy()
+    # covered by the hand: the last good outline is kept
+    for index in range(2, 30):
+        covered = _plain_box_scene(rng, shift=(6, -4))
+        cv2.ellipse(covered, (350, 250), (55, 42), 0, 0, 360, (120, 150, 210), -1)
+        watch.step(index, covered, hand_near=True)
+        assert watch.center is not None and np.allclose(watch.center, moved, atol=1.5)
+    # gone (the table where it stood still matches the grown box's edges in
+    # part): not reported once it has not been seen for HOLD_FRAMES
+    for index in range(30, 30 + HOLD_FRAMES + 2):
+        watch.step(index, _plain_box_scene(rng, box=False), hand_near=False)
+    assert watch.corners is None
+
+
+def test_an_object_found_by_its_outline_at_the_face_is_not_taken() -> None:
+    @dataclass(frozen=True)
+    class _Outlined:
+        corners: np.ndarray
+        inliers: int = 0
+        by_outline: bool = True
+
+    class _AtFace:
+        def __init__(self, by_outline: bool) -> None:
+            self.by_outline = by_outline
+
+        def locate(self, frame: np.ndarray, roi=None) -> _Outlined:
+            box = np.array([[290.0, 40.0], [350.0, 40.0], [350.0, 100.0], [290.0, 100.0]])
+            return _Outlined(box, by_outline=self.by_outline)
+
+    frame = _scene(5)
+    face = (300, 60, 60, 70)
+    watch = ObjectWatch(_AtFace(True), SIZE, face=face)  # hair or skin of its colour
+    watch.step(0, frame, hand_near=False)
+    assert watch.corners is None
+    sift = ObjectWatch(_AtFace(False), SIZE, face=face)  # SIFT's detections as before
+    sift.step(0, frame, hand_near=False)
+    assert sift.corners is not None
