@@ -132,8 +132,11 @@ def track(videos: tuple[Path, ...], object_image: Path | None, out: Path | None,
 
     --json prints one line per video: {"input", "frames": [{"frame", "t",
     "hand": {"x", "y", "w", "h"} | null, "predicted": {"x", "y"}, "object":
-    {"x", "y"} | null}], "grasp_frame", "fps"}. Every video is tracked before
-    anything is printed or written: one bad video stops the run with one line.
+    {"x", "y"} | null}], "grasp_frame", "grasp_from", "fps"}. Every video is
+    tracked before anything is printed or written: one bad video stops the run
+    with one line. An object never found leaves the hand tracked, with a
+    warning, and the grasp where the hand stops on its reach ("grasp_from":
+    "hand").
 
     -o writes the track as a camera session: every --image-stride-th frame
     as JPEG, the hand window, forecast and object outline as Foxglove image
@@ -191,6 +194,10 @@ def track(videos: tuple[Path, ...], object_image: Path | None, out: Path | None,
             if classified is not None:
                 warn_outside(classified.input, classified.outside)
                 warn_nothing_seen(classified.input, classified.nothing_seen)
+            if result.object_found is False:
+                click.echo(f"prehension: warning: {object_image}: the object was not found in "
+                           f"{video}; the hand is tracked, the grasp is where it stops on its "
+                           "reach", err=True)
             lines.extend(_track_lines(video, done, as_json, (drawn, target)))
     for line in lines:
         click.echo(line)

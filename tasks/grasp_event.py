@@ -2,7 +2,10 @@
 
 A person sees the grasp where the hand *arrives at the object*: the gap
 between the hand and the object's outline has closed and the hand has slowed
-down, or, failing that, where the object starts to move with the hand. The
+down, or, failing that, where the object starts to move with the hand. When
+the object is never located (too plain, hidden, or no template), the hand
+alone says it: where it first comes to a stop out on its reach
+(:func:`hand_stop_frame`). The
 gap is measured between the hand window and the object outline's box, not
 between their centres: a centre distance in object sizes fires early for a
 top grasp (the hand's centre stays above the rim) and late for a side grasp
@@ -59,6 +62,12 @@ REACH_HAND_SIZES = 0.75
 #: last approach to the rim; unbounded, a top grasp whose window overlapped
 #: the outline's box from far out went back to the start of the overlap).
 HOLD_HAND_SIZES = 0.25
+#: Where the object is never located, the grasp is where the hand alone stops
+#: after its reach: the first frame, once it has moved, where it is slow and
+#: stays slow, at least this fraction of the farthest it goes from where it
+#: was first seen (a rest after entering the frame, or the return to the
+#: start, is nearer; the object, reached and then moved or lifted, is out there).
+HAND_STOP_REACH = 0.5
 
 
 @dataclass(frozen=True)
@@ -224,7 +233,7 @@ def grasp_frame(
     object_center = corners.mean(axis=1)
     seen = np.flatnonzero(np.isfinite(object_center).all(axis=1))
     if seen.size == 0:
-        return first
+        return _hand_stop(center, hand_size, slow)
     # the outlines of the frames where the object was seen are all finite: the
     # plain median (np.nanmedian of so few values imports numpy.ma, 8 ms of start-up)
     size = float(np.median(outline_size(corners[seen])))
@@ -248,6 +257,56 @@ def grasp_frame(
     while start > 0 and closed[start - 1] and near[start - 1]:
         start -= 1
     return start
+
+
+def hand_stop_frame(hand_center: np.ndarray, hand_box: np.ndarray,
+                    config: GraspConfig = GraspConfig()) -> int | None:
+    """The grasp from the hand alone: where it comes to a stop out on its reach.
+
+    The first frame where the hand, once it has moved
+    (:data:`REACH_HAND_SIZES`), is slow and stays slow (the same test as
+    :func:`grasp_frame`'s) at least :data:`HAND_STOP_REACH` of the farthest it
+    goes from where it was first seen. :func:`grasp_frame` falls back to it
+    when the object is never located. A hand that rests after entering the
+    frame, or back at the start, is not out on its reach; a reach that stops
+    on the way (a pause before a long reach) would be taken.
+
+    Parameters
+    ----------
+    hand_center : ndarray, shape (n, 2), px (NaN where the hand was lost)
+    hand_box : ndarray, shape (n, 4), x, y, w, h px (NaN where lost)
+    config : GraspConfig
+
+    Returns
+    -------
+    int or None
+    """
+    center = np.asarray(hand_center, dtype=float)
+    box = np.asarray(hand_box, dtype=float)
+    if len(center) == 0:
+        return None
+    hand_size = np.sqrt(np.abs(box[:, 2] * box[:, 3]))
+    with np.errstate(invalid="ignore"):
+        limit = config.max_speed_hand_sizes * hand_size
+        slow = (_speed(center, SPEED_FRAMES) <= limit) & \
+            (_speed_after(center, SETTLE_FRAMES) <= SETTLE_SPEED_FACTOR * limit)
+    return _hand_stop(center, hand_size, slow)
+
+
+def _hand_stop(center: np.ndarray, hand_size: np.ndarray, slow: np.ndarray) -> int | None:
+    """:func:`hand_stop_frame` given the per-frame slow test."""
+    valid = np.flatnonzero(np.isfinite(center).all(axis=1))
+    if valid.size == 0:
+        return None
+    distance = np.hypot(*(center - center[valid[0]]).T)
+    farthest = float(np.max(distance[valid]))
+    if farthest <= 0:
+        return None
+    with np.errstate(invalid="ignore"):
+        out = distance >= HAND_STOP_REACH * farthest
+    stops = np.flatnonzero(slow & out & _reached(center, hand_size, SPEED_FRAMES,
+                                                  REACH_HAND_SIZES))
+    return int(stops[0]) if stops.size else None
 
 
 def camera_phases(camera: CameraStream, config: GraspConfig = GraspConfig()

@@ -47,7 +47,8 @@ class TrackResult:
     ----------
     frames : tuple of FrameTrack
     grasp_frame : int or None
-        First frame where the hand is within the grasp distance of the object.
+        The frame where the hand arrives at the object
+        (:func:`tasks.grasp_event.grasp_frame`).
     fps : float
         Frames processed per second of wall time (docs/cli.md ``track --json``).
     image_size : (width, height), px
@@ -57,6 +58,8 @@ class TrackResult:
         The video's own frame rate, Hz.
     face_box : (x, y, w, h) or None
         The face the skin model and the constraints used.
+    object_found : bool or None
+        Whether the object was located in any frame (None: no object template).
     """
 
     frames: tuple[FrameTrack, ...]
@@ -66,12 +69,23 @@ class TrackResult:
     camera: CameraStream
     video_fps: float = 30.0
     face_box: Box | None = None
+    object_found: bool | None = None
+
+    @property
+    def grasp_from(self) -> str | None:
+        """What the grasp was seen from: ``"object"`` (the hand arriving at
+        it, or it starting to move), ``"hand"`` (the object was never
+        located: where the hand stops on its reach), or None (no grasp)."""
+        if self.grasp_frame is None:
+            return None
+        return "object" if self.object_found else "hand"
 
     def to_dict(self) -> dict[str, Any]:
         """The ``track --json`` object of docs/cli.md."""
         return {
             "frames": [f.to_dict() for f in self.frames],
             "grasp_frame": self.grasp_frame,
+            "grasp_from": self.grasp_from,
             "fps": round(self.fps, 2),
         }
 
@@ -171,7 +185,7 @@ def track_video(
             from perception.sift import ObjectLocator
 
             locator = ObjectLocator(template_bgr)
-        watch = None if locator is None else ObjectWatch(locator, frame_size)
+        watch = None if locator is None else ObjectWatch(locator, frame_size, face=face)
         loop = FrameTracker(config, skin, constraints, face, frame_size, video_fps, source,
                             watch, background=first[0])
         # a second thread only where OpenCV may use more than one: not in a
@@ -198,6 +212,7 @@ def track_video(
         camera=camera,
         video_fps=video_fps,
         face_box=face,
+        object_found=None if watch is None else watch.found_ever,
     )
 
 

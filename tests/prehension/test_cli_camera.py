@@ -157,7 +157,8 @@ def test_track_json_and_outputs(
                  "--label", "task=pick-and-place", "--json")
     assert result.exit_code == 0, result.output
     payload = json.loads(result.stdout)
-    assert set(payload) == {"input", "frames", "grasp_frame", "fps"}
+    assert set(payload) == {"input", "frames", "grasp_frame", "grasp_from", "fps"}
+    assert payload["grasp_from"] == "object"
     assert payload["input"] == str(video)
     frames = payload["frames"]
     assert len(frames) == len(truth.hand_center)
@@ -252,6 +253,31 @@ def test_track_with_a_model_classifies_and_draws_the_probabilities(
     assert classification["label"] == "top"
     assert classification["steps"] and classification["steps"][0]["phase"] == "step1"
     assert annotated.stat().st_size > 0
+
+
+def test_a_plain_template_is_taken_and_an_object_not_found_leaves_the_hand_tracked(
+    short_video: tuple[Path, Path, VideoTruth], tmp_path: Path
+) -> None:
+    # issue 8: a template with fewer than 20 SIFT keypoints made `track` exit 1
+    # and nothing was tracked, not even the hand; an object not found made the
+    # grasp null
+    import cv2
+
+    video, _, truth = short_video
+    plain = tmp_path / "plain-box.png"
+    image = np.full((160, 200, 3), (180, 40, 200), np.uint8)  # a magenta box, not in the video
+    cv2.rectangle(image, (0, 0), (199, 159), (140, 30, 160), 4)
+    cv2.imwrite(str(plain), image)
+    result = run("track", video, "--object", plain, "--json")
+    assert result.exit_code == 0, result.output
+    payload = json.loads(result.stdout)
+    frames = payload["frames"]
+    assert sum(f["hand"] is not None for f in frames) >= 0.8 * len(frames)
+    assert all(f["object"] is None for f in frames)
+    warnings = result.stderr.splitlines()
+    assert len(warnings) == 1 and str(plain) in warnings[0] and "not found" in warnings[0]
+    assert payload["grasp_from"] == "hand"
+    assert abs(payload["grasp_frame"] - truth.grasp_frame) <= 8, payload["grasp_frame"]
 
 
 def test_an_object_template_with_too_few_features_is_one_line(

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tasks.grasp_event import GraspConfig, box_gap, grasp_frame, outline_size
+from tasks.grasp_event import GraspConfig, box_gap, grasp_frame, hand_stop_frame, outline_size
 
 HAND = 60.0  # hand window side, px
 
@@ -85,9 +85,42 @@ def test_a_hand_resting_beside_the_object_has_not_grasped_it() -> None:
     assert found is not None and abs(found - contact) <= 6, (found, contact)
 
 
+@pytest.mark.parametrize("direction", ["top", "side"])
+def test_without_the_object_the_grasp_is_where_the_hand_stops_on_its_reach(
+        direction: str) -> None:
+    # the object never located (a plain one): the hand alone says it, for a
+    # hand that rests first, stops at the object, carries it off and returns
+    center, box, corners, contact = _approach(120.0, direction, held=12, moved=20)
+    rest = np.repeat(center[:1], 15, axis=0)
+    back = center[-1] + np.linspace(0, 1, 30)[:, None] * (center[0] - center[-1])
+    center = np.vstack([rest, center, back, np.repeat(center[:1], 10, axis=0)])
+    box = np.column_stack([center - HAND / 2, np.full((len(center), 2), HAND)])
+    missing = np.full((len(center), 4, 2), np.nan)
+    found = grasp_frame(center, box, missing)
+    assert found is not None and abs(found - (contact + 15)) <= 6, (found, contact + 15)
+    assert hand_stop_frame(center, box) == found
+
+
+def test_a_rest_after_entering_the_frame_is_not_the_grasp_without_the_object() -> None:
+    # the hand comes in from the bottom edge, rests a second near it, then
+    # reaches up to the object and holds it
+    def ramp(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
+        u = np.linspace(0, 1, n)[:, None]
+        return a + u**3 * (10 - 15 * u + 6 * u**2) * (b - a)
+
+    edge, rest, touch = np.array([320.0, 470.0]), np.array([320.0, 420.0]), np.array([320., 200.])
+    center = np.vstack([ramp(edge, rest, 20), np.repeat(rest[None], 30, axis=0),
+                        ramp(rest, touch, 40), np.repeat(touch[None], 15, axis=0)])
+    box = np.column_stack([center - HAND / 2, np.full((len(center), 2), HAND)])
+    found = hand_stop_frame(center, box)
+    assert found is not None and abs(found - (20 + 30 + 40)) <= 6, found
+
+
 def test_lost_frames_and_missing_object_give_no_grasp() -> None:
     center, box, corners, _ = _approach(120.0, "top")
-    assert grasp_frame(center, box, np.full_like(corners, np.nan)) is None
+    still = np.repeat(center[:1], 40, axis=0)  # a hand that never moves
+    assert grasp_frame(still, np.column_stack([still - HAND / 2, np.full((40, 2), HAND)]),
+                       np.full((40, 4, 2), np.nan)) is None
     center[30:], box[30:] = np.nan, np.nan
     assert grasp_frame(center, box, corners) is None
     assert grasp_frame(center[:0], box[:0], corners[:0]) is None

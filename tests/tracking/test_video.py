@@ -141,7 +141,8 @@ def test_a_hard_scene_keeps_the_hand_mostly(tracked) -> None:
 def test_json_matches_spec(tracked) -> None:
     result, _ = tracked["plain_0"]
     payload = json.loads(json.dumps(result.to_dict()))
-    assert set(payload) == {"frames", "grasp_frame", "fps"}
+    assert set(payload) == {"frames", "grasp_frame", "grasp_from", "fps"}
+    assert payload["grasp_from"] in ("object", None)
     first = payload["frames"][0]
     assert set(first) == {"frame", "t", "hand", "predicted", "object"}
     assert set(first["hand"]) == {"x", "y", "w", "h"}
