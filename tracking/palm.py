@@ -10,6 +10,14 @@ the window (002's window, cut to the distal end of a bare forearm by
 edge-on all leave on the palm. CAMShift keeps tracking the window; only the
 reported centre is the palm.
 
+Where no solid palm is seen (a real palm is narrower than the simulator's,
+and a creased, shaded or speckled one breaks the peak), the fingers are
+removed from the window's skin by a morphological opening of a fraction of
+the widest half width (a finger is about a fifth of the palm's half width):
+when what is left is about as long as it is wide (a palm, not a palm with a
+forearm), its centre is the palm; otherwise the window's centre is kept, as
+fingers and a forearm pull it opposite ways.
+
 When the window is much larger than a hand (it merged onto the object, a
 sleeve, a table edge, a second hand or a skin-hued print), the palm is looked
 for in a hand-sized box around where it was, so that the merged skin does
@@ -67,6 +75,15 @@ HOLD_FRAMES = 3
 #: The weight of a new palm-to-window offset in its running average (the rest
 #: is the average's): 0.5 halves a one-frame jump of the peak.
 OFFSET_WEIGHT = 0.5
+#: Without a solid palm, the fingers are opened away by a disc of this
+#: fraction of the skin's widest half width: fingers (about 0.2 of a palm's
+#: half width on the real hands of ``benchmarks/bench_palm.py``) go, the palm
+#: (1) and a forearm (0.7-0.8) stay.
+OPEN_FRACTION = 0.4
+#: What the opening leaves is a palm when its long axis is at most this many
+#: times its short one (a palm is about as long as wide, 1-1.3; with a
+#: forearm it is 2 or more), else the window's centre is kept.
+PALM_ASPECT = 1.6
 
 
 @dataclass(frozen=True)
@@ -135,6 +152,42 @@ def palm_peak(prob: np.ndarray, region: Box, skin_threshold: int,
     return Palm(center, float(radius))
 
 
+def fingerless_center(prob: np.ndarray, window: Box, skin_threshold: int) -> np.ndarray | None:
+    """The centre of the window's skin with the fingers opened away, px.
+
+    The skin mask in ``window`` (closed 3 x 3, a zero border, as
+    :func:`palm_peak`) is opened by a disc of :data:`OPEN_FRACTION` of its
+    widest half width: what is thinner - fingers, spread or side by side,
+    and a thumb - goes. The centre is the map-weighted centroid of what is
+    left, when that is about as long as it is wide (:data:`PALM_ASPECT`): a
+    palm. None when the window holds no skin, or what is left is elongated
+    (a palm with its forearm, or two things).
+    """
+    x, y, w, h = window
+    if w <= 0 or h <= 0:
+        return None
+    patch = prob[y : y + h, x : x + w]
+    skin = (patch >= skin_threshold).astype(np.uint8)
+    dist = skin_distance(skin, _CLOSE_3)
+    rho = OPEN_FRACTION * float(dist.max())
+    if rho < 1:
+        return None
+    # an opening by a disc: the disc swept over the skin at least its radius deep
+    k = int(np.ceil(rho))
+    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * k + 1, 2 * k + 1))
+    kept = cv2.bitwise_and(cv2.dilate((dist >= rho).astype(np.uint8), disc), skin)
+    m = cv2.moments(patch * kept)
+    if m["m00"] <= 0:
+        return None
+    # the axes of the kept skin's second moments: their ratio is its elongation
+    a, b, c = m["mu20"] / m["m00"], m["mu02"] / m["m00"], m["mu11"] / m["m00"]
+    spread = float(np.hypot((a - b) / 2.0, c))
+    low, high = (a + b) / 2.0 - spread, (a + b) / 2.0 + spread
+    if high > PALM_ASPECT**2 * max(low, 1e-9):
+        return None
+    return np.array([m["m10"] / m["m00"] + x, m["m01"] / m["m00"] + y])
+
+
 class PalmFollower:
     """The palm centre of each frame's hand window, smoothed causally.
 
@@ -196,17 +249,18 @@ class PalmFollower:
             # the palm where it was seen, unless a solid one is found near it
             palm = found.center if found is not None and trust >= 0.5 else expected
             offset = palm - window_center
-        elif found is not None and trust > 0:
-            offset = trust * (found.center - window_center)
-            if self._offset is not None and not self._merged:
-                offset = OFFSET_WEIGHT * offset + (1.0 - OFFSET_WEIGHT) * self._offset
-            self._radius = found.radius if self._radius is None else \
-                0.8 * self._radius + 0.2 * found.radius
-        elif self._offset is not None and not self._merged:
-            # no palm to read: back to the window's centre, halfway a frame
-            offset = (1.0 - OFFSET_WEIGHT) * self._offset
         else:
-            offset = np.zeros(2)
+            # no solid palm: the window's skin without its fingers, when that
+            # is a palm, else the window's centre
+            rest = fingerless_center(prob, window, self.skin_threshold) if trust < 1 else None
+            offset = np.zeros(2) if rest is None else (1.0 - trust) * (rest - window_center)
+            if found is not None and trust > 0:
+                offset = offset + trust * (found.center - window_center)
+                self._radius = found.radius if self._radius is None else \
+                    0.8 * self._radius + 0.2 * found.radius
+            if self._offset is not None and not self._merged:
+                # halfway a frame towards the new offset
+                offset = OFFSET_WEIGHT * offset + (1.0 - OFFSET_WEIGHT) * self._offset
         palm = window_center + offset
         self._step = np.zeros(2) if self.palm is None else palm - self.palm
         self._held = self._held + 1 if merged and not (found is not None and trust >= 0.5) else 0
