@@ -53,9 +53,10 @@ _METHOD = click.option(
 )
 _STEPS = click.option(
     "--steps", type=click.Choice(("auto", "period", "phases", "slices")), default=None,
-    help="Override the step layout (auto = period: fixed 0.1 s periods, online; phases: "
-         "action phases found on the whole recording; slices: equal arc length of the whole "
-         "trajectory).",
+    help="Override the step layout (auto: phases for sessions with tactile force or an object "
+         "sensor, else period; period: fixed 0.1 s periods, online; phases: the action phases, "
+         "found online as the recording goes; slices: equal arc length of the whole "
+         "trajectory, known a priori).",
 )
 
 
