@@ -228,8 +228,34 @@ def _start_worker(shared: Any) -> None:
 
     global _worker_shared
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _on_stop)
     _worker_shared = shared
     _one_thread_each()
+
+
+class _TaskStopped(BaseException):
+    """The parent stopped the pool (:func:`_stop`) while this worker ran a task."""
+
+
+#: Whether this worker is inside a task now, and whether the parent asked it to stop.
+_in_task = False
+_stop_asked = False
+
+
+def _on_stop(signum: int, frame: Any) -> None:
+    """SIGTERM in a worker: end the task in progress (its ``finally`` blocks run), but
+    never the process while the pool's machinery sends a result.
+
+    A worker killed half-way through writing its result to the pool's pipe left
+    the parent's reader waiting for the rest of the message for ever, and the
+    interpreter waits for that reader at exit: a Ctrl-C of ``import --jobs 2``
+    hung. Stopped this way the worker finishes the message, finds no more work
+    (the pool is shut down) and ends.
+    """
+    global _stop_asked
+    _stop_asked = True
+    if _in_task:
+        raise _TaskStopped()
 
 
 def _one_thread_each() -> None:
@@ -244,7 +270,14 @@ def _one_thread_each() -> None:
 
 
 def _pool_task(task: Callable[..., R], item: T) -> R:
-    return _call(task, item, _worker_shared)
+    global _in_task
+    if _stop_asked:
+        raise _TaskStopped()
+    _in_task = True
+    try:
+        return _call(task, item, _worker_shared)
+    finally:
+        _in_task = False
 
 
 def _call(task: Callable[..., R], item: T, shared: Any) -> R:
@@ -308,6 +341,10 @@ def _pool_context(preload: Sequence[str]) -> multiprocessing.context.BaseContext
     return context
 
 
+#: Seconds a stopped worker is given to end its task before it is killed (:func:`_stop`).
+STOP_GRACE_S = 10.0
+
+
 #: Thread-count variables of the BLAS and OpenMP libraries numpy may be built with,
 #: and OpenCV's (a worker that imports cv2 after it started gets one thread too,
 #: and so tracks without decoding ahead: tracking.video). They are read when the
@@ -342,7 +379,12 @@ def _pool_map(task: Callable[..., R], items: Iterable[T], processes: int, shared
             pending.extend(pool.submit(_pool_task, task, item)
                            for item in islice(source, window))
         while pending:
-            result = pending.popleft().result()
+            try:
+                result = pending.popleft().result()
+            except _TaskStopped:
+                # the workers were sent SIGTERM from outside (a kill of the
+                # process group): the run is stopped, as by Ctrl-C
+                raise KeyboardInterrupt from None
             pending.extend(pool.submit(_pool_task, task, item) for item in islice(source, 1))
             yield result
         finished = True
@@ -355,15 +397,31 @@ def _pool_map(task: Callable[..., R], items: Iterable[T], processes: int, shared
 
 @contextlib.contextmanager
 def _interrupts_ignored() -> Iterator[None]:
-    """SIGINT ignored while worker processes are started, so that they start with it
-    ignored (an ignored signal stays ignored across ``exec``, and Python then leaves
-    it so): a Ctrl-C while a worker still imports would print its traceback.
-    The parent handles Ctrl-C and stops the workers (:func:`_stop`)."""
+    """SIGINT held back while worker processes are started, so that they start
+    without it (a Ctrl-C while a worker still imports would print its traceback),
+    and delivered to this process once they have: a Ctrl-C then stops the run
+    (:func:`_stop`) rather than being lost.
+
+    The signal is *blocked*, not ignored: a blocked signal stays pending and a
+    process started meanwhile inherits the mask (across ``exec`` too), which is
+    how :mod:`multiprocessing.resource_tracker` starts its own process. Ignoring
+    it instead threw a Ctrl-C pressed in those first tenths of a second away:
+    an ``--overwrite`` run went on, replaced every file and exited 0. Where
+    there is no signal mask (Windows) it is ignored, as before.
+    """
     import signal
     import threading
 
     if threading.current_thread() is not threading.main_thread():
         yield
+        return
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            yield
+        finally:
+            # a Ctrl-C pressed meanwhile is raised here, as KeyboardInterrupt
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
         return
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
@@ -386,9 +444,16 @@ def _stop(pool: ProcessPoolExecutor, pending: deque[Future[Any]],
     pool.shutdown(wait=False, cancel_futures=True)
     started = [p for p in multiprocessing.active_children() if p not in before]
     for process in started:
-        process.terminate()
+        process.terminate()  # SIGTERM: the worker ends its task and then itself (_on_stop)
     for process in started:
+        process.join(STOP_GRACE_S)
+    stuck = [p for p in started if p.is_alive()]
+    for process in stuck:  # a task deep in one C call: no clean way left
+        process.kill()
+    for process in stuck:
         process.join()
+    if not stuck:
+        pool.shutdown(wait=True)
 
 
 # ------------------------------------------------------------------------ Dask

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 import time
 from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
 
@@ -91,3 +94,68 @@ def test_a_scheduler_that_does_not_answer_is_one_error(monkeypatch: pytest.Monke
     # port 9 (discard) on loopback: nothing listens there
     with pytest.raises(SchedulerError, match="tcp://127.0.0.1:9"):
         map_inputs(_scaled, [1], Workers(scheduler="tcp://127.0.0.1:9"), shared=1)
+
+
+# A script run in its own interpreter: the fork server (and its preload) is started
+# once per process, and a hang must fail the test rather than the test session.
+_STOP_SCRIPT = '''
+import sys, time
+from prehension.parallel import Workers, map_inputs
+
+def big(item):
+    # results larger than a pipe's buffer: a worker is often mid-write
+    time.sleep(0.02 * (item % 3))
+    return bytes(8_000_000)
+
+def small(item):
+    return item
+
+if __name__ == "__main__":
+    if sys.argv[1] == "stop":
+        results = map_inputs(big, range(40), Workers(jobs=2))
+        try:
+            for n, _ in enumerate(results):
+                if n == 2:
+                    raise KeyboardInterrupt  # Ctrl-C while both workers send results
+        except KeyboardInterrupt:
+            results.close()  # as the command's frame does when the error leaves it
+            print("stopped", flush=True)
+    else:
+        try:
+            print(len(list(map_inputs(small, range(8), Workers(jobs=2),
+                                      preload=["interrupter"]))), flush=True)
+        except KeyboardInterrupt:
+            print("interrupted", flush=True)
+'''
+
+_INTERRUPTER = '''
+import os, signal
+# imported by the fork server as the pool starts: a Ctrl-C at that moment
+os.kill(os.getppid(), signal.SIGINT)
+'''
+
+
+def _run_script(tmp_path: Path, mode: str) -> subprocess.CompletedProcess[str]:
+    (tmp_path / "stop_script.py").write_text(_STOP_SCRIPT)
+    (tmp_path / "interrupter.py").write_text(_INTERRUPTER)
+    root = Path(__file__).resolve().parents[2]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), str(root)])}
+    return subprocess.run([sys.executable, str(tmp_path / "stop_script.py"), mode],
+                          capture_output=True, text=True, timeout=120, env=env, cwd=tmp_path)
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="signals of a POSIX process group")
+def test_a_pool_stopped_while_its_workers_send_results_ends_at_once(tmp_path: Path) -> None:
+    # Workers used to be killed half-way through writing a result: the pool's
+    # reader then waited for the rest for ever, and so did the interpreter's exit
+    done = _run_script(tmp_path, "stop")
+    assert done.returncode == 0 and done.stdout.strip() == "stopped"
+    assert "leaked" not in done.stderr and "Traceback" not in done.stderr
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="signals of a POSIX process group")
+def test_a_ctrl_c_while_the_pool_starts_is_not_lost(tmp_path: Path) -> None:
+    # SIGINT was ignored while the workers started: the run went on to the end
+    done = _run_script(tmp_path, "start")
+    assert done.stdout.strip() == "interrupted", done.stdout + done.stderr
+    assert "Traceback" not in done.stderr
