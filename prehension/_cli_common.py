@@ -29,6 +29,7 @@ import click
 import numpy as np
 
 from datasets.errors import DatasetError, PrehensionError
+from prehension.console import INTERRUPTED_EXIT
 
 if TYPE_CHECKING:
     from datasets.session import Session
@@ -41,8 +42,6 @@ INPUT_ERRORS: tuple[type[Exception], ...] = (PrehensionError, OSError)
 
 #: Exit code for bad input (docs/cli.md); click's usage errors exit with 2.
 INPUT_ERROR_EXIT = 1
-#: Exit code after Ctrl-C (128 + SIGINT, as shells report it).
-INTERRUPTED_EXIT = 130
 #: Exit code after SIGTERM (128 + SIGTERM).
 TERMINATED_EXIT = 128 + signal.SIGTERM
 
