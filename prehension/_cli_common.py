@@ -106,8 +106,26 @@ class Terminated(BaseException):
     """SIGTERM, raised where the program is so that clean-up runs (not an error)."""
 
 
+#: Seconds after a SIGTERM within which another is the same request.
+REPEATED_TERM_S = 2.0
+
+#: When the last SIGTERM arrived (time.monotonic), None before the first.
+_last_term: float | None = None
+
+
 def _raise_terminated(signum: int, frame: Any) -> None:
-    raise Terminated()
+    # timeout(1) and job schedulers send SIGTERM to the command and then to its
+    # process group, so it often arrives twice: the second one, raised in the
+    # middle of the clean-up the first started (a multiprocessing finaliser),
+    # printed a traceback and left the pool's semaphores behind
+    global _last_term
+    import time
+
+    now = time.monotonic()
+    repeated = _last_term is not None and now - _last_term < REPEATED_TERM_S
+    _last_term = now
+    if not repeated:
+        raise Terminated()
 
 
 def install_signal_handlers() -> None:

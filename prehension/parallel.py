@@ -253,8 +253,9 @@ def _on_stop(signum: int, frame: Any) -> None:
     (the pool is shut down) and ends.
     """
     global _stop_asked
+    first = not _stop_asked
     _stop_asked = True
-    if _in_task:
+    if _in_task and first:  # once: a second SIGTERM must not cut the task's clean-up short
         raise _TaskStopped()
 
 
