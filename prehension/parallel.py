@@ -400,15 +400,17 @@ def _pool_map(task: Callable[..., R], items: Iterable[T], processes: int, shared
 def _interrupts_ignored() -> Iterator[None]:
     """SIGINT held back while worker processes are started, so that they start
     without it (a Ctrl-C while a worker still imports would print its traceback),
-    and delivered to this process once they have: a Ctrl-C then stops the run
-    (:func:`_stop`) rather than being lost.
+    and acted on once they have: a Ctrl-C then stops the run (:func:`_stop`)
+    rather than being lost, or raised half-way through starting a process.
 
-    The signal is *blocked*, not ignored: a blocked signal stays pending and a
+    The signal is *blocked* in this thread: a blocked signal stays pending and a
     process started meanwhile inherits the mask (across ``exec`` too), which is
-    how :mod:`multiprocessing.resource_tracker` starts its own process. Ignoring
-    it instead threw a Ctrl-C pressed in those first tenths of a second away:
-    an ``--overwrite`` run went on, replaced every file and exited 0. Where
-    there is no signal mask (Windows) it is ignored, as before.
+    how :mod:`multiprocessing.resource_tracker` starts its own process. Another
+    thread that does not block it (a decoder's) may still take it: the handler
+    meanwhile only notes it. Ignoring it instead, as before, threw a Ctrl-C
+    pressed in those first tenths of a second away: an ``--overwrite`` run went
+    on, replaced every file and exited 0. Where there is no signal mask
+    (Windows) it is ignored, as before.
     """
     import signal
     import threading
@@ -416,19 +418,25 @@ def _interrupts_ignored() -> Iterator[None]:
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    if hasattr(signal, "pthread_sigmask"):
-        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    if not hasattr(signal, "pthread_sigmask"):
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
         try:
             yield
         finally:
-            # a Ctrl-C pressed meanwhile is raised here, as KeyboardInterrupt
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+            signal.signal(signal.SIGINT, previous)
         return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    noted: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: noted.append(signum))
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     try:
         yield
     finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # a pending one is noted now
         signal.signal(signal.SIGINT, previous)
+    if noted and previous is not signal.SIG_IGN:
+        if callable(previous):
+            previous(signal.SIGINT, None)  # Python's default raises KeyboardInterrupt
+        raise KeyboardInterrupt
 
 
 def _stop(pool: ProcessPoolExecutor, pending: deque[Future[Any]],
