@@ -65,6 +65,7 @@ from datasets._video_motion import (
     plan_other_hand,
 )
 from datasets.errors import DatasetError, SessionFormatError
+from datasets.ffmpeg_names import ffmpeg_name
 from datasets.json_file import read_json, write_json
 from datasets.output import atomic_path, atomic_write
 
@@ -680,7 +681,7 @@ def render_video(path: str | os.PathLike[str], motion: VideoMotion | np.ndarray,
     other = motion.other_hand
     target = Path(path)
     with atomic_path(target) as tmp:
-        tmp_name = str(tmp)
+        tmp_name = ffmpeg_name(tmp)
         writer = cv2.VideoWriter(tmp_name, cv2.VideoWriter.fourcc(*config.codec), config.fps,
                                  (w, h))
         if not writer.isOpened():

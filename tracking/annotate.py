@@ -26,6 +26,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from datasets.ffmpeg_names import ffmpeg_name
 from datasets.output import atomic_path
 from datasets.session import Phase
 from tracking.errors import VideoError
@@ -131,7 +132,7 @@ def write_annotated(
         The input cannot be read, or the output cannot be written.
     """
     source = str(video_path)
-    capture = cv2.VideoCapture(source)
+    capture = cv2.VideoCapture(ffmpeg_name(source))
     if not capture.isOpened():
         raise VideoError(source, "a video OpenCV can decode")
     target = Path(out_path)
@@ -183,7 +184,7 @@ def _draw_frames(capture: cv2.VideoCapture, sink: _Sink, result: TrackResult,
 def _check_written(target: Path, tmp: Path, frames: int) -> None:
     """OpenCV's writer reports no error (a full disk leaves a truncated file):
     read the file back and count its frames."""
-    capture = cv2.VideoCapture(str(tmp))
+    capture = cv2.VideoCapture(ffmpeg_name(tmp))
     try:
         count = int(capture.get(cv2.CAP_PROP_FRAME_COUNT)) if capture.isOpened() else 0
     finally:
@@ -218,7 +219,7 @@ class _PyAvSink(_Sink):
     def __init__(self, path: str, fps: float, size: tuple[int, int], crf: int) -> None:
         import av
 
-        self._container = av.open(path, mode="w", format="mp4",
+        self._container = av.open(ffmpeg_name(path), mode="w", format="mp4",
                                   options={"movflags": "+faststart"})
         rate = Fraction(fps).limit_denominator(1001) if fps > 0 else Fraction(30)
         self._stream = self._container.add_stream("libx264", rate=rate)
@@ -253,7 +254,7 @@ class _OpenCvSink(_Sink):
     codec = MP4V
 
     def __init__(self, path: str, target: Path, fps: float, size: tuple[int, int]) -> None:
-        self._writer = cv2.VideoWriter(path, cv2.VideoWriter.fourcc(*MP4V), fps, size)
+        self._writer = cv2.VideoWriter(ffmpeg_name(path), cv2.VideoWriter.fourcc(*MP4V), fps, size)
         if not self._writer.isOpened():
             self._writer.release()
             raise VideoError(target, f"a path OpenCV can write {MP4V!r} video to")

@@ -12,6 +12,7 @@ import os
 import numpy as np
 
 from datasets.derived import CameraFrames
+from datasets.ffmpeg_names import ffmpeg_name
 from tracking.errors import VideoError
 
 #: Default stride: every 3rd frame (10 images a second of a 30 fps video).
@@ -48,7 +49,7 @@ def encode_frames(video_path: str | os.PathLike[str], times: np.ndarray,
     if stride < 1:
         raise ValueError(f"stride: expected at least 1, got {stride}")
     source = str(video_path)
-    capture = cv2.VideoCapture(source)
+    capture = cv2.VideoCapture(ffmpeg_name(source))
     if not capture.isOpened():
         raise VideoError(source, "a video OpenCV can decode")
     kept_t: list[float] = []

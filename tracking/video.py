@@ -22,6 +22,7 @@ from typing import Any
 import cv2
 import numpy as np
 
+from datasets.ffmpeg_names import ffmpeg_name
 from datasets.session import CameraStream
 from perception.constraints import Box, KinematicConstraints
 from perception.skin import SkinModel, find_faces
@@ -142,7 +143,7 @@ def track_video(
         raise VideoError(source, "an existing video file")
     # one decoding thread: _read_ahead's thread is the one that overlaps
     # decoding with tracking; FFmpeg's own frame threads would only contend
-    capture = cv2.VideoCapture(source, cv2.CAP_ANY, [cv2.CAP_PROP_N_THREADS, 1])
+    capture = cv2.VideoCapture(ffmpeg_name(source), cv2.CAP_ANY, [cv2.CAP_PROP_N_THREADS, 1])
     if not capture.isOpened():
         raise VideoError(source, "a video OpenCV can decode")
     started = time.perf_counter()

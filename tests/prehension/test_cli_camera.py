@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import re
 import subprocess
 import sys
@@ -211,6 +212,29 @@ def test_track_a_bad_video_in_a_real_process_prints_one_line(tmp_path: Path) -> 
     assert done.returncode == 1
     assert done.stderr.splitlines() == [
         f"prehension: error: {video}: expected a video OpenCV can decode"]
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="file names of any bytes")
+def test_a_video_named_in_latin_1_is_tracked_and_annotated(
+    short_video: tuple[Path, Path, VideoTruth], tmp_path: Path
+) -> None:
+    # OpenCV was given the name with its surrogate escapes and crashed the
+    # process (SIGSEGV, nothing on stderr); a real process, so that a crash fails
+    video, template, _ = short_video
+    folder = os.fsencode(tmp_path)
+    latin = folder + b"/v\xe9.mp4"
+    with open(video, "rb") as src, open(latin, "wb") as dst:
+        dst.write(src.read())
+    done = subprocess.run(
+        [sys.executable, "-c", "from prehension.cli import main; main()", "track", latin,
+         "--object", str(template), "--annotate", folder + b"/ann\xe9.mp4",
+         "-o", folder + b"/out\xe9.mcap"],
+        capture_output=True, timeout=300, check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    written = sorted(name for name in os.listdir(folder) if name.startswith((b"ann", b"out")))
+    assert written == [b"ann\xe9.mp4", b"out\xe9.mcap"]
+    assert os.path.getsize(folder + b"/ann\xe9.mp4") > 1000
 
 
 def test_track_with_a_model_classifies_and_draws_the_probabilities(
