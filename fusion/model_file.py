@@ -36,10 +36,12 @@ from fusion.errors import ModelMismatchError
 MODEL_FORMAT = "prehension-model"
 """Value of the ``format`` key of every model file."""
 
-MODEL_VERSION = 3
+MODEL_VERSION = 4
 """Version this program writes, and the only one it reads: 1 had no digest, 2
 neither the class counts the posterior is shrunk by nor the logistic state
-model, which every version-3 recogniser carries or says it left out."""
+model, which every later recogniser carries or says it left out, 3 not the
+extent the training recordings had reached by each elapsed time (the input
+check of smaller inputs, ``prehension.domain``)."""
 
 DIGEST_KEY = "digest"
 """The header key holding the payload's content digest."""

@@ -16,7 +16,11 @@ at training time, and at classification time
   the result says ``"in_distribution": false`` and the command warns.
 
 A recording cut early (``classify --until``, or one that stopped) is a prefix
-of something seen in training: shorter and smaller is never flagged.
+of something seen in training: shorter is never flagged, and smaller only
+against what the training recordings had covered *by the same elapsed time*
+(:data:`SMALL_FACTOR`): a session in smaller units (millimetres read as
+metres) or a hand that never moves is nothing a training recording did, and
+a prefix of one is not flagged.
 """
 
 from __future__ import annotations
@@ -42,6 +46,18 @@ UNITS = {"tracker": "metres", "camera": "pixels"}
 #: other users' longest and largest (``benchmarks/RESULTS.md``, "What a model
 #: can judge"); 1.5 leaves room for a slower or wider subject.
 RANGE_FACTOR = 1.5
+
+#: How far below the smallest extent any training recording had reached by the
+#: same elapsed time an input is still judged in distribution. Measured on the
+#: 330 real FasTrak trajectories leaving one user out, at 0.1-4 s: no held-out
+#: trial covered less than 0.5x the other users' smallest by then (user 1 at
+#: 1 s; ``benchmarks/RESULTS.md``, "What a model can judge"); 4 leaves room.
+#: A session in millimetres read as metres is 1000x below.
+SMALL_FACTOR = 4.0
+
+#: Elapsed times (s from the first sample) at which the training recordings'
+#: extent so far is kept (:attr:`InputDomain.reach`).
+REACH_TIMES = (0.1, 0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0)
 
 #: The streams a session may hold, in the order they are named.
 STREAMS = ("tracker", "glove", "tactile", "camera")
@@ -84,12 +100,19 @@ def _extent(points: np.ndarray) -> float:
     return float(np.linalg.norm(finite.max(axis=0) - finite.min(axis=0)))
 
 
-def _measure(session: Session) -> tuple[float, float]:
+def _measure(session: Session) -> tuple[float, float, tuple[float, ...]]:
+    """Duration, extent and the extent reached by each of :data:`REACH_TIMES`
+    (the whole extent for a recording that ended before)."""
     try:
         t, points = hand_trajectory(session)
     except NoHandSeen:
-        return 0.0, 0.0  # no hand seen: nothing that could lie beyond the training
-    return (float(t[-1] - t[0]) if len(t) else 0.0), _extent(points)
+        # no hand seen: nothing that could lie beyond the training
+        return 0.0, 0.0, (0.0,) * len(REACH_TIMES)
+    if len(t) == 0:
+        return 0.0, 0.0, (0.0,) * len(REACH_TIMES)
+    elapsed = t - t[0]
+    reach = tuple(_extent(points[elapsed <= when]) for when in REACH_TIMES)
+    return float(elapsed[-1]), _extent(points), reach
 
 
 @dataclass(frozen=True)
@@ -106,12 +129,17 @@ class InputDomain:
         Shortest and longest hand trajectory, s.
     extent : (float, float)
         Smallest and largest bounding-box diagonal of the hand path, in :attr:`units`.
+    reach : tuple of float, or None
+        The smallest extent any training recording had reached by each of
+        :data:`REACH_TIMES`, in :attr:`units` (None: smaller inputs are not
+        checked).
     """
 
     modality: str
     streams: tuple[str, ...]
     duration_s: tuple[float, float]
     extent: tuple[float, float]
+    reach: tuple[float, ...] | None = None
 
     @property
     def units(self) -> str:
@@ -128,10 +156,13 @@ class InputDomain:
         """
         kind = one_modality(sessions)
         shared = set.intersection(*(set(s.streams()) for s in sessions))
-        sizes = np.array([_measure(s) for s in sessions])
+        measured = [_measure(s) for s in sessions]
+        sizes = np.array([m[:2] for m in measured])
+        reach = np.array([m[2] for m in measured]).min(axis=0)
         return cls(kind, tuple(k for k in STREAMS if k in shared),
                    (float(sizes[:, 0].min()), float(sizes[:, 0].max())),
-                   (float(sizes[:, 1].min()), float(sizes[:, 1].max())))
+                   (float(sizes[:, 1].min()), float(sizes[:, 1].max())),
+                   tuple(float(r) for r in reach))
 
     def needs(self) -> str:
         """What the model needs, in words."""
@@ -171,18 +202,42 @@ class InputDomain:
         extra = [k for k in STREAMS if k in have and k not in self.streams]
         if extra:
             outside.append(f"it has {' and '.join(extra)}, which the model was not trained on")
-        duration, extent = _measure(session)
+        duration, extent, reach = _measure(session)
         if duration > RANGE_FACTOR * self.duration_s[1]:
             outside.append(f"{duration:.1f} s long; the model was trained on "
                            f"{self.duration_s[0]:.1f}-{self.duration_s[1]:.1f} s")
         if extent > RANGE_FACTOR * self.extent[1]:
             outside.append(f"the hand spans {extent:.3g} {self.units}; the model was trained "
                            f"on {self.extent[0]:.3g}-{self.extent[1]:.3g} {self.units}")
+        below = self._below(duration, reach)
+        if below is not None:
+            when, seen, least = below
+            outside.append(f"the hand moved {seen:.3g} {self.units} in its first {when:g} s; "
+                           f"every training recording had moved at least {least:.3g} "
+                           f"{self.units} by then")
         return tuple(outside)
 
+    def _below(self, duration: float, reach: tuple[float, ...]
+               ) -> tuple[float, float, float] | None:
+        """The first elapsed time by which the input covered less than
+        1 / :data:`SMALL_FACTOR` of the least a training recording had: (time,
+        the input's extent, the training's); None when there is none."""
+        if self.reach is None:
+            return None
+        for when, seen, least in zip(REACH_TIMES, reach, self.reach, strict=True):
+            if when > duration:
+                break
+            if seen * SMALL_FACTOR < least:
+                return when, seen, least
+        return None
+
     def to_dict(self) -> dict[str, Any]:
-        return {"modality": self.modality, "units": self.units, "streams": list(self.streams),
-                "duration_s": list(self.duration_s), "extent": list(self.extent)}
+        data: dict[str, Any] = {
+            "modality": self.modality, "units": self.units, "streams": list(self.streams),
+            "duration_s": list(self.duration_s), "extent": list(self.extent)}
+        if self.reach is not None:
+            data["reach"] = {"t": list(REACH_TIMES), "extent": list(self.reach)}
+        return data
 
     @classmethod
     def from_dict(cls, data: Any, source: str, where: str = "input") -> InputDomain:
@@ -205,4 +260,9 @@ class InputDomain:
             if low > high:
                 fields.fail(key, "[shortest, longest]", [low, high])
             ranges.append((float(low), float(high)))
-        return cls(kind, streams, ranges[0], ranges[1])
+        inner = fields.sub("reach")
+        times = inner.array("t", (len(REACH_TIMES),), 0)
+        if tuple(float(x) for x in times) != REACH_TIMES:
+            inner.fail("t", f"the times {list(REACH_TIMES)}", times.tolist())
+        reach = tuple(float(x) for x in inner.array("extent", (len(REACH_TIMES),), 0))
+        return cls(kind, streams, ranges[0], ranges[1], reach)

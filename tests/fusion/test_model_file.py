@@ -84,12 +84,14 @@ def write(path, content: str):
             r"m.json: field 'format': expected 'prehension-model'",
         ),
         ('{"format": "prehension-model"}', r"m.json: field 'version': expected a positive integer"),
-        ('{"format": "prehension-model", "version": 4}', r"m.json: model file version 4 is newer"),
+        ('{"format": "prehension-model", "version": 5}', r"m.json: model file version 5 is newer"),
         ('{"format": "prehension-model", "version": 1}',
          r"m.json: model file version 1 was written by an earlier prehension; train"),
         ('{"format": "prehension-model", "version": 2}',
          r"m.json: model file version 2 was written by an earlier prehension; train"),
-        ('{"format": "prehension-model", "version": 3}', r"m.json: field 'digest'"),
+        ('{"format": "prehension-model", "version": 3}',
+         r"m.json: model file version 3 was written by an earlier prehension; train"),
+        ('{"format": "prehension-model", "version": 4}', r"m.json: field 'digest'"),
     ],
 )
 def test_load_rejects(tmp_path, content, message):

@@ -42,6 +42,23 @@ def _repeated(session: Session, times: int) -> Session:
         tracker.stations, tracker.frame))
 
 
+def _scaled(session: Session, factor: float) -> Session:
+    """The positions times ``factor``: a recording in other units."""
+    tracker = session.tracker
+    assert tracker is not None
+    return replace(session, tracker=replace(tracker, positions=tracker.positions * factor))
+
+
+def _still(session: Session) -> Session:
+    """The first sample held for the whole recording: a hand that never moves."""
+    tracker = session.tracker
+    assert tracker is not None
+    n = tracker.samples
+    return replace(session, tracker=replace(
+        tracker, positions=np.repeat(tracker.positions[:1], n, axis=0),
+        orientations=np.repeat(tracker.orientations[:1], n, axis=0)))
+
+
 def _camera(session: Session) -> Session:
     tracker = session.tracker
     assert tracker is not None
@@ -68,6 +85,8 @@ def setup(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
         "held": _tracker_only(held),
         "cut": _tracker_only(held).until(float(held.tracker.t[0]) + 0.4),  # type: ignore[union-attr]
         "long": _repeated(_tracker_only(held), 12),
+        "small": _scaled(_tracker_only(held), 1e-3),
+        "still": _still(_tracker_only(held)),
         "full": held,
         "camera": _camera(held),
     }
@@ -113,6 +132,16 @@ def test_a_recording_far_longer_than_any_seen_is_flagged(setup: dict[str, Path])
     assert "s long; the model was trained on" in record["outside"][0]  # type: ignore[index]
     assert stderr.startswith("prehension: warning: ") and str(setup["long"]) in stderr
     assert len(stderr.splitlines()) == 1
+
+
+def test_smaller_units_and_a_hand_that_never_moves_are_flagged(setup: dict[str, Path]) -> None:
+    # millimetres read as metres, and a still hand: nothing a training recording
+    # did by the same elapsed time (the cut recording above stays in distribution)
+    for name in ("small", "still"):
+        record, stderr = _classified(setup["tracker-model"], setup[name])
+        assert record["in_distribution"] is False, name
+        assert "every training recording had moved at least" in record["outside"][0], name
+        assert len(stderr.splitlines()) == 1 and "warning" in stderr
 
 
 def test_streams_the_model_never_saw_are_flagged(setup: dict[str, Path]) -> None:
