@@ -18,12 +18,14 @@ from datasets.output import OutputPlan
 from prehension._cli_common import (
     Source,
     emit_json,
+    hand_option,
     handle_errors,
     json_line,
     json_option,
     label_option,
     overwrite_option,
     progress_callback,
+    skin_option,
     stream_paths,
     warn_nothing_seen,
     warn_outside,
@@ -100,9 +102,7 @@ class _Tracked:
 @click.option("--annotate", type=click.Path(path_type=Path),
               help="OUT.mp4 (or .avi, .mov, .mkv): write the video with the tracks drawn on "
                    "it; any other OUT is a folder of <video stem>.mp4 (one per VIDEO).")
-@click.option("--skin", "skin_image", type=click.Path(exists=True, path_type=Path),
-              help="Image of skin only (or a saved skin model .json) when the video shows "
-                   "no face.")
+@skin_option
 @click.option("--model", "model_path",
               type=click.Path(exists=True, path_type=Path, dir_okay=False),
               help="A trained model: classify the track and draw the phase and the class "
@@ -114,11 +114,7 @@ class _Tracked:
 @click.option("--image-stride", type=click.IntRange(min=0), default=None,
               help="Store every N-th frame in -o as a JPEG image (/camera/image); 1 keeps "
                    "every frame, 0 none.  [default: 3]")
-@click.option("--hand", type=click.Choice(["auto", "left", "right"]), default="auto",
-              show_default=True,
-              help="Which hand to track: the one that moves (auto), or the subject's left or "
-                   "right hand when both move (as a camera facing the subject sees them; "
-                   "swap them for a mirrored selfie view).")
+@hand_option
 @label_option
 @overwrite_option
 @json_option

@@ -323,6 +323,26 @@ def overwrite_option(command: F) -> F:
     )(command)
 
 
+def skin_option(command: F) -> F:
+    """The camera path's ``--skin IMAGE`` option (argument ``skin_image``), for videos
+    without a face (``track``, and ``classify`` of a video)."""
+    return click.option(
+        "--skin", "skin_image", type=click.Path(exists=True, path_type=Path),
+        help="Image of skin only (or a saved skin model .json) when the video shows no face.",
+    )(command)
+
+
+def hand_option(command: F) -> F:
+    """The camera path's ``--hand auto|left|right`` option (argument ``hand``)."""
+    return click.option(
+        "--hand", type=click.Choice(["auto", "left", "right"]), default="auto",
+        show_default=True,
+        help="Which hand to track: the one that moves (auto), or the subject's left or "
+             "right hand when both move (as a camera facing the subject sees them; "
+             "swap them for a mirrored selfie view).",
+    )(command)
+
+
 def json_option(command: F) -> F:
     """The ``--json`` flag (argument ``as_json``)."""
     return click.option(

@@ -96,9 +96,11 @@ def plot(session_path: Path, model_path: Path | None, out: Path, overwrite: bool
         emit_json({"input": str(session_path), "output": str(out), "phases": method,
                    **({"label": recognition.label} if recognition else {})})
         return
-    click.echo(f"{session_path}: {len(phases)} phases ({method})"
-               + (f", {recognition.target} = {recognition.label}" if recognition else "")
-               + f"; wrote {out}")
+    decision = "" if recognition is None else (
+        f", {recognition.target} = {recognition.label} ({100 * recognition.confidence:.1f} %"
+        f"{'' if recognition.decided else ', undecided'})")
+    click.echo(f"{session_path}: {len(phases)} phase{'' if len(phases) == 1 else 's'} "
+               f"({method}){decision}; wrote {out}")
 
 
 @click.command()

@@ -7,8 +7,9 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import click
 
@@ -18,6 +19,7 @@ from datasets.session import TARGETS, Session
 from prehension._cli_common import (
     Source,
     emit_json,
+    hand_option,
     handle_errors,
     json_option,
     label_option,
@@ -25,6 +27,7 @@ from prehension._cli_common import (
     overwrite_option,
     progress,
     read_sessions,
+    skin_option,
     warn_nothing_seen,
     warn_outside,
     workers_option,
@@ -129,6 +132,8 @@ def _print_recognition(result: pipeline.Classification) -> None:
 @click.argument("inputs", nargs=-1, required=True, type=click.Path(exists=True))
 @click.option("--object", "object_image", type=click.Path(exists=True, dir_okay=False),
               help="Template image of the object, for video inputs.")
+@skin_option
+@hand_option
 @click.option("--target", type=click.Choice(TARGETS), default=None,
               help="Check that the model predicts this target.")
 @click.option("-o", "--output", "out", type=click.Path(path_type=Path),
@@ -142,10 +147,9 @@ def _print_recognition(result: pipeline.Classification) -> None:
 @workers_option
 @handle_errors
 def classify(model_path: str, inputs: tuple[str, ...], object_image: str | None,
-             target: str | None, out: Path | None, until: float | None, overwrite: bool,
-             as_json: bool,
-             workers: Workers) -> None:
-    """Per-step posteriors and the decision for each .mcap session or video file.
+             skin_image: Path | None, hand: str, target: str | None, out: Path | None,
+             until: float | None, overwrite: bool, as_json: bool, workers: Workers) -> None:
+    """Per-step posteriors and the decision for each session, raw folder, tracker log or video.
 
     With -o, every input is classified before anything is written: one bad
     input leaves no output.
@@ -162,10 +166,16 @@ def classify(model_path: str, inputs: tuple[str, ...], object_image: str | None,
     if not paths:
         raise DatasetError(f"{', '.join(inputs)}: no session or video found")
     image = None if object_image is None else str(workers.worker_path(object_image))
+    skin = None
+    if skin_image is not None:
+        from perception.skin import SkinModel  # cv2: only for videos
+
+        skin = SkinModel.from_file(skin_image)  # a bad sample stops the run now
+    camera = _Camera(image, skin, hand)
     # every input is classified before anything is printed: a bad one stops the run
     # with its one line and no output
     done = [entry for _, results in map_paths(_classify_input, paths, workers, "Classifying",
-                                               shared=(model, image, out is not None, until))
+                                               shared=(model, camera, out is not None, until))
             for entry in results]
     outputs: list[Path | None] = [None] * len(done)
     if out is not None:
@@ -174,7 +184,8 @@ def classify(model_path: str, inputs: tuple[str, ...], object_image: str | None,
                                       [result.input for result, *_ in done]))
         plan = OutputPlan(overwrite=overwrite,
                           inputs=[model_path, *inputs, *paths,
-                                  *([object_image] if object_image else [])])
+                                  *([object_image] if object_image else []),
+                                  *([skin_image] if skin_image else [])])
         for output in outputs:
             if output is not None:
                 plan.add(output)
@@ -203,7 +214,17 @@ if TYPE_CHECKING:
     _Classified = tuple[pipeline.Classification, str | None, Session | None, str]
 
 
-def _classify_input(source: Source, shared: tuple[pipeline.Model, str | None, bool, float | None]
+@dataclass(frozen=True)
+class _Camera:
+    """How ``classify`` tracks a video input: the object template, the skin model
+    (None: learnt from the face) and the hand to follow."""
+
+    object_image: str | None
+    skin: Any  # perception.skin.SkinModel or None
+    hand: str
+
+
+def _classify_input(source: Source, shared: tuple[pipeline.Model, _Camera, bool, float | None]
                     ) -> list[_Classified]:
     """Each session of one input (a video goes through the camera path), classified,
     with its label of the model's target (None if it has none): a task of
@@ -212,11 +233,12 @@ def _classify_input(source: Source, shared: tuple[pipeline.Model, str | None, bo
     from datasets.loader import is_video, load_source
     from prehension import pipeline
 
-    model, object_image, keep, until = shared
+    model, camera, keep, until = shared
     path = Path(source.name)
     if is_video(source.path):
-        session = pipeline.seen_until(
-            pipeline.track_session(source.path, object_image=object_image), until)
+        session = pipeline.seen_until(pipeline.track_session(
+            source.path, object_image=camera.object_image, skin=camera.skin, hand=camera.hand),
+            until)
         return [(pipeline.classify(model, session, name=source.name), None,
                  session if keep else None, path.stem)]
     sessions = [pipeline.seen_until(s, until) for s in load_source(source.path)]

@@ -70,11 +70,14 @@ def track_session(
     *,
     object_image: str | os.PathLike[str] | None = None,
     labels: Mapping[str, str] | None = None,
+    skin: Any = None,
+    hand: str = "auto",
     progress: Callable[[int, int], None] | None = None,
 ) -> Session:
-    """Run the camera path on a video and return the session of its camera track."""
-    return camera_session(video, track(video, object_image=object_image, progress=progress),
-                          labels)
+    """Run the camera path on a video and return the session of its camera track
+    (``skin`` and ``hand`` as for :func:`track`)."""
+    return camera_session(video, track(video, object_image=object_image, skin=skin, hand=hand,
+                                       progress=progress), labels)
 
 
 def track(

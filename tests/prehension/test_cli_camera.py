@@ -114,6 +114,27 @@ def test_track_without_a_face_says_to_pass_skin(tmp_path: Path) -> None:
     assert not (tmp_path / "t.mcap").exists()
 
 
+def test_classify_of_a_video_without_a_face_takes_skin_and_hand(tmp_path: Path) -> None:
+    # classify told the user to give --skin, which it did not have (exit 2)
+    video = tmp_path / "wall.avi"
+    writer = cv2.VideoWriter(str(video), cv2.VideoWriter.fourcc(*"MJPG"), 30.0, (160, 120))
+    for _ in range(5):
+        writer.write(np.full((120, 160, 3), (90, 110, 140), np.uint8))
+    writer.release()
+    skin = tmp_path / "skin.png"
+    cv2.imwrite(str(skin), np.full((40, 40, 3), (120, 150, 200), np.uint8))
+    assert run("simulate", tmp_path / "sim", "--subjects", "2", "--trials", "1").exit_code == 0
+    model = tmp_path / "task.json"
+    assert run("train", tmp_path / "sim", "--target", "task", "-o", model).exit_code == 0
+    without = assert_one_line_error(run("classify", model, video), str(video))
+    assert "--skin IMAGE" in without
+    # with a skin sample the video is tracked; this tracker-trained model then
+    # refuses the camera track, which only a tracked video can give
+    line = assert_one_line_error(
+        run("classify", model, video, "--skin", skin, "--hand", "right"), str(video))
+    assert "a camera track (hand positions in pixels)" in line
+
+
 def test_track_a_bad_object_or_skin_image_is_one_line(tmp_path: Path) -> None:
     video = tmp_path / "v.mp4"
     video.write_bytes(b"")
