@@ -264,10 +264,19 @@ def atomic_path(path: _Path, *, overwrite: bool = True) -> Iterator[Path]:
             os.chmod(tmp, stat.S_IMODE(os.stat(target).st_mode))
         os.replace(tmp, target)
         _fsync_folder(target.parent)
-    except BaseException:
+    except BaseException as exc:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+        _name_the_file(exc, path)
         raise
+
+
+def _name_the_file(exc: BaseException, path: _Path) -> None:
+    """Give an ``OSError`` of a write the output's name when it has none: a full
+    disk (``ENOSPC``) is raised by ``write`` on a file descriptor, and the user
+    would not learn which of the run's outputs (on which disk) it was."""
+    if isinstance(exc, OSError) and exc.filename is None:
+        exc.filename = os.fspath(path)
 
 
 # ------------------------------------------------------------ many files
@@ -398,11 +407,17 @@ class OutputPlan:
     def __enter__(self) -> OutputPlan:
         return self
 
-    def __exit__(self, kind: type[BaseException] | None, *_: Any) -> None:
+    def __exit__(self, kind: type[BaseException] | None, value: BaseException | None,
+                 *_: Any) -> None:
         if kind is None:
             self.commit()
         else:
+            staged = [p for p in self._order if self._targets[p].staged is not None]
+            where = staged[-1] if staged else (
+                self._staging_folders[-1][1] if self._staging_folders else None)
             self.rollback()
+            if value is not None and where is not None:
+                _name_the_file(value, where)
 
     def _collect_staging_folders(self) -> None:
         for staging, folder in self._staging_folders:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import os
 import signal
 import stat
@@ -322,3 +323,21 @@ def test_a_sigterm_held_back_with_a_sigint_is_raised_first(
         for number, handler in previous.items():
             signal.signal(number, handler)
     assert signal.getsignal(signal.SIGTERM) is previous[signal.SIGTERM]
+
+
+def test_a_full_disk_names_the_output_being_written(tmp_path: Path) -> None:
+    # write() on a descriptor raises ENOSPC without a file name: the one error
+    # line said "No space left on device" and not where
+    full = OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+    plan = OutputPlan(overwrite=False, inputs=[])
+    first, second = plan.add(tmp_path / "a.mcap"), plan.add(tmp_path / "b.mcap")
+    with pytest.raises(OSError) as caught, plan:
+        plan.stage(first).write_bytes(b"done")
+        plan.stage(second)
+        raise full
+    assert caught.value.filename == str(second)
+    assert sorted(os.listdir(tmp_path)) == []
+    with pytest.raises(OSError) as caught, atomic_write(tmp_path / "c.json") as handle:
+        handle.write(b"{")
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+    assert caught.value.filename == str(tmp_path / "c.json")
