@@ -56,6 +56,15 @@ _UP = np.array([0.0, 0.0, 1.0])  # the session frame is z up (docs/formats.md#un
 #: The hand moves above this speed, m/s (docs/design.md#methods: 5 mm/s); used
 #: to place contact and release when there is no force signal.
 HAND_SPEED_M_S = 0.005
+#: Without a force signal the hand has arrived (and, after the touch down, left)
+#: when its speed is below (above) this fraction of its peak speed so far: a
+#: tracker's smoothed speed at rest is 0.05-0.1 m/s on 240 Hz logs, far over
+#: 5 mm/s, and the hand's stop before the lift was then wherever the noise was
+#: least (0.01 s into the reach in 2 of 8 simulated sessions without their
+#: Tekscan, 0.1-0.6 s late in the others; no release ever found). With it the
+#: load starts 0.19-0.30 s before the force onset and the release is found in
+#: 8 of 8 (``benchmarks/RESULTS.md``).
+SLOW_FRACTION = 0.1
 #: A contact is declared when the force exceeds the baseline by this much, N
 #: (four times the release band, well above Tekscan noise of a few hundredths
 #: of a newton, far below a grip of 1-10 N); its onset is then traced back to
@@ -232,10 +241,12 @@ def _contact_index(
     moved = _signal.first_true(displaced)
     if moved is None:
         return None
-    fast = _signal.last_true(hand_speed > HAND_SPEED_M_S, moved)
-    stop = (fast + 1) if fast is not None else moved
-    # Hand noise can keep the speed over 5 mm/s; then take the slowest sample.
-    return stop if stop < moved else int(np.argmin(hand_speed[: moved + 1]))
+    # the reach's peak, then the first sample slower than a tenth of it: the
+    # hand has arrived (the tracker's noise keeps it over 5 mm/s at rest)
+    peak = int(np.argmax(hand_speed[: moved + 1]))
+    slow = max(HAND_SPEED_M_S, SLOW_FRACTION * float(hand_speed[peak]))
+    stop = _signal.first_true(hand_speed[: moved + 1] < slow, peak)
+    return moved if stop is None else stop
 
 
 def _release_end(excess: np.ndarray | None, hand_speed: np.ndarray, touch: int) -> int | None:
@@ -243,7 +254,8 @@ def _release_end(excess: np.ndarray | None, hand_speed: np.ndarray, touch: int) 
     leaves); None when that has not happened by the end of the data."""
     if excess is not None:
         return _signal.first_true(np.abs(excess) <= RELEASE_FORCE_N, touch)
-    return _signal.first_true(hand_speed > HAND_SPEED_M_S, touch)
+    fast = max(HAND_SPEED_M_S, SLOW_FRACTION * float(np.max(hand_speed[: touch + 1])))
+    return _signal.first_true(hand_speed > fast, touch)
 
 
 def _build(

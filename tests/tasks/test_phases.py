@@ -201,3 +201,19 @@ def test_simulated_dataset_meets_the_acceptance_bar() -> None:
         assert float(np.median(errors)) <= 0.1, name
     place = [s for s in sessions if s.label("task") == "pick-and-place"]
     assert all(segment_phases(s).phase("hold") is None for s in place)
+
+
+def test_without_force_the_simulators_noisy_sessions_keep_their_phases() -> None:
+    """The simulator's 240 Hz tracker with its object sensor, the Tekscan left out:
+    the smoothed speed's noise (0.05-0.1 m/s) is far over 5 mm/s, so the hand's stop
+    landed anywhere (0.01 s into the reach, or 0.6 s late) and no release was found."""
+    from dataclasses import replace
+
+    synthetic = pytest.importorskip("datasets.synthetic")
+    for session in synthetic.simulate_dataset(subjects=2, trials=1, seed=9):
+        with_force = segment_phases(session)
+        seg = segment_phases(replace(session, tactile=None))
+        load, truth = seg.phase("load"), with_force.phase("load")
+        assert load is not None and truth is not None
+        assert -0.35 < load.start - truth.start < 0.1, session.name
+        assert seg.phase("release") is not None, session.name
