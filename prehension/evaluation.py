@@ -143,6 +143,13 @@ def fold_keys(sessions: Sequence[Session], folds: str) -> list[str]:
         if missing:
             raise DatasetError(
                 f"{missing[0]}: label 'subject' is missing (needed by --folds subject)")
+        subjects = sorted({s.labels["subject"] for s in sessions})
+        if len(subjects) < 2:
+            # leaving the one subject out leaves nothing to train on
+            raise FusionError(
+                f"--folds subject: expected sessions of at least 2 subjects, found 1 "
+                f"({subjects[0] if subjects else 'none'}); give --folds N to split its "
+                "sessions instead")
         return [s.labels["subject"] for s in sessions]
     try:
         k = int(folds)

@@ -122,6 +122,16 @@ def test_evaluate_says_how_many_folds_it_used(data: dict[str, Path], tmp_path: P
     assert "folds = 4 (asked for 1000; there are 4 sessions)" in human.stdout
 
 
+def test_evaluate_of_one_subject_says_so(data: dict[str, Path], tmp_path: Path) -> None:
+    # leave-one-subject-out of one subject trains on nothing: it said "training
+    # needs at least two classes of 'task', found []" of a folder holding both
+    for path in sorted(data["sessions"].glob("s01_*.mcap")):
+        (tmp_path / path.name).symlink_to(path)
+    line = assert_one_line_error(run("evaluate", tmp_path, "--target", "task"))
+    assert "--folds subject: expected sessions of at least 2 subjects, found 1 (s01)" in line
+    assert "--folds N" in line
+
+
 def test_evaluate_json_has_the_spec_fields(data: dict[str, Path], tmp_path: Path) -> None:
     result = run("evaluate", data["sessions"], "--target", "grasp", "--json")
     assert result.exit_code == 0, result.output
