@@ -275,7 +275,9 @@ def _name_the_file(exc: BaseException, path: _Path) -> None:
     """Give an ``OSError`` of a write the output's name when it has none: a full
     disk (``ENOSPC``) is raised by ``write`` on a file descriptor, and the user
     would not learn which of the run's outputs (on which disk) it was."""
-    if isinstance(exc, OSError) and exc.filename is None:
+    # only a system error (errno and its text): setting the name of a bare
+    # OSError("...") would turn its message into "[Errno None] None: 'path'"
+    if isinstance(exc, OSError) and exc.filename is None and exc.strerror is not None:
         exc.filename = os.fspath(path)
 
 
