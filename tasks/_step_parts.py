@@ -3,6 +3,8 @@ descriptors and the object reference."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from datasets.session import CameraStream, Session
@@ -143,11 +145,17 @@ def period_boundaries(
 
 def boundaries(
     layout: str, t: np.ndarray, points: np.ndarray, phases: list, n_steps: int,
+    in_progress: Any = None,
 ) -> tuple[list[str], np.ndarray, np.ndarray]:
     """Step names, sample boundaries and end times (k,) of an offline layout.
 
     Boundaries are (k+1,) sample indices for slices and (2k,) (start, end)
-    pairs for phases, whose absent members are empty.
+    pairs for phases, whose absent members are empty. ``in_progress`` (a
+    phase) is the phase found after ``phases``, not yet ended: the absent
+    phases before it in the canonical order are known to be absent once it has
+    begun, and end at its start (they used to appear only when it had ended,
+    dated at its start: a hold absent from a pick-and-place showed up 1 s
+    after the time it carried).
     """
     n = len(t)
     if layout == "slices":
@@ -159,6 +167,12 @@ def boundaries(
     names, starts, ends = [], [], []
     last_present = max((CANONICAL_PHASES.index(p.name) for p in phases
                         if p.name in CANONICAL_PHASES), default=-1)
+    if in_progress is not None and in_progress.name in CANONICAL_PHASES:
+        # the absent ones before the phase in progress, which is not a step here
+        last_present = max(last_present, CANONICAL_PHASES.index(in_progress.name) - 1)
+        found_next = {in_progress.name: in_progress}
+    else:
+        found_next = {}
     cursor = float(t[0])
     for i, name in enumerate(CANONICAL_PHASES[: last_present + 1]):
         if name in found:
@@ -166,7 +180,8 @@ def boundaries(
             ends.append(found[name].end)
             cursor = found[name].end
         else:
-            later = [found[m].start for m in CANONICAL_PHASES[i + 1 :] if m in found]
+            later = [(found.get(m) or found_next[m]).start for m in CANONICAL_PHASES[i + 1 :]
+                     if m in found or m in found_next]
             starts.append(later[0] if later else cursor)
             ends.append(later[0] if later else cursor)
         names.append(name)

@@ -698,7 +698,7 @@ class _Reading:
         t, config = self.t[:n], self.config
         phases, events = _confirmed(phases, events, float(t[-1]), config.confirm_s)
         names, b, t_end = _parts.boundaries("phases", t, self._points(n), phases[:-1],
-                                            config.n_steps)
+                                            config.n_steps, in_progress=phases[-1])
         # the phase in progress: from its start to the last sample
         names.append(phases[-1].name)
         b = np.append(b, [np.searchsorted(t, phases[-1].start, side="left"), n])

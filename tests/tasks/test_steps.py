@@ -202,6 +202,11 @@ def test_complete_phases_of_a_cut_session_are_the_whole_sessions(
                                               err_msg=f"{family}, {where}")
             np.testing.assert_array_equal(part.descriptors[:k], whole.descriptors[:k],
                                           err_msg=where)
+            # ... and every step the whole session ends by the cut (less the lag) is
+            # there: an absent hold of a pick-and-place, dated at the transport's
+            # start, appeared only once the transport had ended, a second later
+            ended = int((whole.is_complete & (whole.t_end <= c - 0.15)).sum())
+            assert k >= ended, (where, part.names, whole.names)
 
 
 def _assert_same_steps(a: StepFeatures, b: StepFeatures) -> None:
