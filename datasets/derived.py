@@ -3,7 +3,8 @@
 ``segment -o`` and ``classify -o`` write the session again with these
 records (docs/formats.md#mcap-sessions: ``/phases``, ``/events``, ``/posterior``); ``track -o``
 adds the video frames (``/camera/image``) and the camera model
-(``/camera/calibration``). Phases and events are
+(``/camera/calibration``), which ``segment -o`` and ``classify -o`` of that
+MCAP carry over (:func:`datasets.mcap_io.read_camera_extras`). Phases and events are
 :class:`datasets.session.Phase` and :class:`datasets.session.Event`.
 """
 

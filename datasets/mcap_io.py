@@ -51,6 +51,7 @@ The metadata record named ``session`` maps strings to strings:
 
 from __future__ import annotations
 
+import base64
 import io
 import json
 import struct
@@ -65,7 +66,7 @@ from mcap.writer import CompressionType, Writer
 from datasets import _mcap_decode as codec
 from datasets._mcap_decode import read_records
 from datasets._mcap_encode import encode_session
-from datasets.derived import Derived
+from datasets.derived import CameraFrames, CameraModel, Derived
 from datasets.errors import DatasetError, SessionFormatError
 from datasets.fields import truth_from_json, truth_to_json
 from datasets.output import atomic_write
@@ -166,6 +167,48 @@ def read_session_mcap(path: str | Path) -> Session:
     """
     contents = _read_contents(Path(path))
     return _build_session(contents)
+
+
+def read_camera_extras(path: str | Path) -> tuple[CameraFrames | None, CameraModel | None]:
+    """The video frames (``/camera/image``) and camera model (``/camera/calibration``)
+    that ``track -o`` stored beside a camera session, to carry into a session
+    derived from it (``segment -o``, ``classify -o``); None for what it lacks.
+
+    Raises
+    ------
+    DatasetError
+        As :func:`read_session_mcap`, and for a frame or calibration message
+        that is not what its schema says.
+    """
+    contents = _read_contents(Path(path))
+    frames = None
+    if contents.has("/camera/image"):
+        blobs = []
+        for index, raw in enumerate(contents.messages["/camera/image"][1]):
+            try:
+                blobs.append(base64.b64decode(json.loads(raw)["data"], validate=True))
+            except (ValueError, KeyError, TypeError) as exc:
+                raise _bad_message(contents.path, "/camera/image", index, exc) from None
+        try:
+            stride = int(contents.channel("/camera/image", "stride"))
+        except ValueError:
+            raise SessionFormatError(contents.path, "/camera/image.metadata.stride",
+                                     "an integer") from None
+        frames = CameraFrames(contents.times("/camera/image"), blobs,
+                              contents.channel("/camera/image", "format"), stride)
+    model = None
+    if contents.has("/camera/calibration"):
+        try:
+            calib = json.loads(contents.messages["/camera/calibration"][1][0])
+            model = CameraModel(
+                int(calib["width"]), int(calib["height"]),
+                np.asarray(calib["K"], dtype=float).reshape(3, 3),
+                np.asarray(calib["P"], dtype=float).reshape(3, 4),
+                np.asarray(calib["R"], dtype=float).reshape(3, 3),
+                np.asarray(calib["D"], dtype=float))
+        except (ValueError, KeyError, TypeError, IndexError) as exc:
+            raise _bad_message(contents.path, "/camera/calibration", 0, exc) from None
+    return frames, model
 
 
 def _utf8(text: str) -> str:

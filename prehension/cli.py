@@ -317,13 +317,15 @@ def _write_segmented(done: Sequence[tuple[Path, str, Any]],
     """Each session again with its phases and events (all files or none); the
     sessions are read once more, one at a time, rather than held in memory."""
     from datasets.loader import load_source
-    from prehension.results import write_results
+    from prehension.results import camera_extras, write_results
 
     with plan:
         for (path, name, result), output in zip(done, outputs, strict=True):
             assert output is not None
             session = next(s for s in load_source(path) if s.name == name)
-            write_results(session, plan.stage(output), segmentation=result)
+            images, camera_model = camera_extras(session, path)
+            write_results(session, plan.stage(output), segmentation=result, images=images,
+                          camera_model=camera_model)
 
 
 def _segmentations(source: Source, _: None) -> list[tuple[str, Any]]:

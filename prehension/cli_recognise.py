@@ -252,7 +252,7 @@ def _classify_input(source: Source, shared: tuple[pipeline.Model, _Camera, bool,
 def _write_classified(done: Sequence[_Classified], outputs: Sequence[Path | None],
                       plan: OutputPlan) -> None:
     """Each session with its phases, events and posterior (all files or none)."""
-    from prehension.results import write_results
+    from prehension.results import camera_extras, write_results
     from tasks.errors import TaskError
     from tasks.phases import segment_phases
 
@@ -263,8 +263,10 @@ def _write_classified(done: Sequence[_Classified], outputs: Sequence[Path | None
                 segmentation = segment_phases(session)
             except TaskError:
                 segmentation = None  # /phases then holds the classifier's steps
+            images, camera_model = camera_extras(session, Path(result.input))
             write_results(session, plan.stage(output), segmentation=segmentation,
-                          recognition=result.recognition)
+                          recognition=result.recognition, images=images,
+                          camera_model=camera_model)
 
 
 class FoldsType(click.ParamType):

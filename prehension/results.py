@@ -10,11 +10,12 @@ beside the recording.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
 from datasets.derived import CameraFrames, CameraModel, Decision, Derived, PosteriorRecord
-from datasets.mcap_io import write_session_mcap
+from datasets.mcap_io import read_camera_extras, write_session_mcap
 from datasets.session import Phase, Session
 from fusion.recognition import Recognition
 from tasks.kinematic_phases import Segmentation
@@ -43,6 +44,18 @@ def step_phases(recognition: Recognition) -> list[Phase]:
         phases.append(Phase(s.phase, start, s.t_end))
         start = s.t_end
     return phases
+
+
+def camera_extras(session: Session, source: str | os.PathLike[str]
+                  ) -> tuple[CameraFrames | None, CameraModel | None]:
+    """The video frames and camera model a camera session's MCAP ``source`` holds
+    (``track -o`` stores them), so that the session written again with its
+    results keeps them (a Foxglove layout's image panel); (None, None) for any
+    other session or source."""
+    path = Path(source)
+    if session.camera is None or path.suffix.lower() != ".mcap" or not path.is_file():
+        return None, None
+    return read_camera_extras(path)
 
 
 def write_results(

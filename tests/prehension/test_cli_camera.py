@@ -337,3 +337,30 @@ def test_an_object_template_with_too_few_features_is_one_line(
     message = assert_one_line_error(run("track", video, "--object", flat, "-o", out), str(flat))
     assert "SIFT keypoints" in message
     assert not out.exists()
+
+
+def test_segment_and_classify_o_keep_a_camera_sessions_frames_and_camera(
+    short_video: tuple[Path, Path, VideoTruth], tmp_path: Path
+) -> None:
+    # the derived session lost /camera/image and /camera/calibration: the image
+    # panel of the Foxglove layout was empty for every segmented or classified track
+    from datasets.derived import CameraModel, Derived
+    from datasets.mcap_io import read_camera_extras, write_session_mcap
+
+    video, template, _ = short_video
+    tracked = tmp_path / "t.mcap"
+    assert run("track", video, "--object", template, "-o", tracked).exit_code == 0
+    frames, _ = read_camera_extras(tracked)
+    assert frames is not None and len(frames.data) > 10
+    camera = CameraModel(640, 480, np.array([[500.0, 0, 320], [0, 500, 240], [0, 0, 1]]),
+                         np.array([[500.0, 0, 320, 0], [0, 500, 240, 0], [0, 0, 1, 0]]))
+    session = read_session_mcap(tracked)
+    calibrated = tmp_path / "c.mcap"
+    write_session_mcap(session, calibrated, Derived(images=frames, camera_model=camera))
+    segmented = tmp_path / "s.mcap"
+    assert run("segment", calibrated, "-o", segmented).exit_code == 0
+    kept, model = read_camera_extras(segmented)
+    assert kept is not None and list(kept.data) == list(frames.data)
+    np.testing.assert_allclose(kept.t, frames.t)
+    assert (kept.format, kept.stride) == (frames.format, frames.stride)
+    assert model is not None and np.allclose(model.intrinsic, camera.intrinsic)
