@@ -250,11 +250,20 @@ def _on_stop(signum: int, frame: Any) -> None:
     the parent's reader waiting for the rest of the message for ever, and the
     interpreter waits for that reader at exit: a Ctrl-C of ``import --jobs 2``
     hung. Stopped this way the worker finishes the message, finds no more work
-    (the pool is shut down) and ends.
+    (the pool is shut down) and ends; and if no word of that comes (the parent
+    is gone: it and the group were signalled together), it ends itself after
+    :data:`ORPHAN_GRACE_S`, since it holds the work queue's writing end too
+    and would otherwise wait on it for ever.
     """
     global _stop_asked
     first = not _stop_asked
     _stop_asked = True
+    if first:
+        import threading
+
+        timer = threading.Timer(ORPHAN_GRACE_S, os._exit, args=(TERMINATED_EXIT,))
+        timer.daemon = True  # a worker told to leave does not wait for it
+        timer.start()
     if _in_task and first:  # once: a second SIGTERM must not cut the task's clean-up short
         raise _TaskStopped()
 
@@ -344,6 +353,10 @@ def _pool_context(preload: Sequence[str]) -> multiprocessing.context.BaseContext
 
 #: Seconds a stopped worker is given to end its task before it is killed (:func:`_stop`).
 STOP_GRACE_S = 10.0
+#: Seconds after its SIGTERM a worker that was not told to leave ends itself (:func:`_on_stop`).
+ORPHAN_GRACE_S = 5.0
+#: Exit code of such a worker (128 + SIGTERM).
+TERMINATED_EXIT = 143
 
 
 #: Thread-count variables of the BLAS and OpenMP libraries numpy may be built with,
