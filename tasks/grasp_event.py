@@ -223,9 +223,7 @@ def grasp_frame(
     hand_size = np.sqrt(np.abs(box[:, 2] * box[:, 3]))
     with np.errstate(invalid="ignore"):
         closed = box_gap(box, corners) <= GAP_HAND_SIZES * hand_size
-        limit = config.max_speed_hand_sizes * hand_size
-        slow = (_speed(center, SPEED_FRAMES) <= limit) & \
-            (_speed_after(center, SETTLE_FRAMES) <= SETTLE_SPEED_FACTOR * limit)
+    slow = _slow(center, hand_size, config)
     closed &= _reached(center, hand_size, SPEED_FRAMES, REACH_HAND_SIZES)
     arrived = np.flatnonzero(closed & slow)
     first = int(arrived[0]) if arrived.size else None
@@ -286,11 +284,17 @@ def hand_stop_frame(hand_center: np.ndarray, hand_box: np.ndarray,
     if len(center) == 0:
         return None
     hand_size = np.sqrt(np.abs(box[:, 2] * box[:, 3]))
+    return _hand_stop(center, hand_size, _slow(center, hand_size, config))
+
+
+def _slow(center: np.ndarray, hand_size: np.ndarray, config: GraspConfig) -> np.ndarray:
+    """Whether the hand has slowed and stays slow at each frame: its speed
+    over the :data:`SPEED_FRAMES` frames before below the threshold, and over
+    the :data:`SETTLE_FRAMES` after below :data:`SETTLE_SPEED_FACTOR` times it."""
     with np.errstate(invalid="ignore"):
         limit = config.max_speed_hand_sizes * hand_size
-        slow = (_speed(center, SPEED_FRAMES) <= limit) & \
+        return (_speed(center, SPEED_FRAMES) <= limit) & \
             (_speed_after(center, SETTLE_FRAMES) <= SETTLE_SPEED_FACTOR * limit)
-    return _hand_stop(center, hand_size, slow)
 
 
 def _hand_stop(center: np.ndarray, hand_size: np.ndarray, slow: np.ndarray) -> int | None:
