@@ -29,7 +29,7 @@ import click
 import numpy as np
 
 from datasets.errors import DatasetError, PrehensionError
-from prehension.console import INTERRUPTED_EXIT
+from prehension.exit_codes import INPUT_ERROR_EXIT, INTERRUPTED_EXIT, TERMINATED_EXIT
 
 if TYPE_CHECKING:
     from datasets.session import Session
@@ -39,11 +39,6 @@ if TYPE_CHECKING:
 #: project's root (every package's errors derive from it) and the system's
 #: (``prehension.parallel.SchedulerError``, an unreachable scheduler, among them).
 INPUT_ERRORS: tuple[type[Exception], ...] = (PrehensionError, OSError)
-
-#: Exit code for bad input (docs/cli.md); click's usage errors exit with 2.
-INPUT_ERROR_EXIT = 1
-#: Exit code after SIGTERM (128 + SIGTERM).
-TERMINATED_EXIT = 128 + signal.SIGTERM
 
 #: A label key: starts with a letter or underscore, then letters, digits, ``_ . -``.
 _LABEL_KEY = re.compile(r"[A-Za-z_][A-Za-z0-9_.\-]*")

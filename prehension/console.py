@@ -11,8 +11,7 @@ from __future__ import annotations
 
 import sys
 
-#: Exit code of a run ended by Ctrl-C (128 + SIGINT, as a shell reports it).
-INTERRUPTED_EXIT = 130
+from prehension.exit_codes import INTERRUPTED_EXIT
 
 
 def main() -> None:

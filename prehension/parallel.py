@@ -48,6 +48,8 @@ from itertools import islice
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar
 
+from prehension.exit_codes import TERMINATED_EXIT
+
 if TYPE_CHECKING:
     import multiprocessing.context
     import multiprocessing.process
@@ -355,8 +357,6 @@ def _pool_context(preload: Sequence[str]) -> multiprocessing.context.BaseContext
 STOP_GRACE_S = 10.0
 #: Seconds after its SIGTERM a worker that was not told to leave ends itself (:func:`_on_stop`).
 ORPHAN_GRACE_S = 5.0
-#: Exit code of such a worker (128 + SIGTERM).
-TERMINATED_EXIT = 143
 
 
 #: Thread-count variables of the BLAS and OpenMP libraries numpy may be built with,
