@@ -61,7 +61,7 @@ import shutil
 import signal
 import stat
 import threading
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
@@ -267,18 +267,27 @@ def atomic_path(path: _Path, *, overwrite: bool = True) -> Iterator[Path]:
     except BaseException as exc:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
-        _name_the_file(exc, path)
+        _name_the_file(exc, path, {os.fspath(tmp): path})
         raise
 
 
-def _name_the_file(exc: BaseException, path: _Path) -> None:
-    """Give an ``OSError`` of a write the output's name when it has none: a full
-    disk (``ENOSPC``) is raised by ``write`` on a file descriptor, and the user
-    would not learn which of the run's outputs (on which disk) it was."""
+def _name_the_file(exc: BaseException, path: _Path | None,
+                   temporaries: Mapping[str, _Path]) -> None:
+    """Give an ``OSError`` of a write the output's name: a full disk
+    (``ENOSPC``) is raised by ``write`` on a file descriptor with no name, or
+    by a writer that opened the hidden temporary with that one's name, and
+    either way the user would not learn which of the run's outputs (on which
+    disk) it was. ``temporaries`` maps each temporary to its output; ``path``
+    names one without a name."""
     # only a system error (errno and its text): setting the name of a bare
     # OSError("...") would turn its message into "[Errno None] None: 'path'"
-    if isinstance(exc, OSError) and exc.filename is None and exc.strerror is not None:
-        exc.filename = os.fspath(path)
+    if not isinstance(exc, OSError) or exc.strerror is None:
+        return
+    if exc.filename is None:
+        if path is not None:
+            exc.filename = os.fspath(path)
+    elif os.fspath(exc.filename) in temporaries:
+        exc.filename = os.fspath(temporaries[os.fspath(exc.filename)])
 
 
 # ------------------------------------------------------------ many files
@@ -417,9 +426,11 @@ class OutputPlan:
             staged = [p for p in self._order if self._targets[p].staged is not None]
             where = staged[-1] if staged else (
                 self._staging_folders[-1][1] if self._staging_folders else None)
+            temporaries = {os.fspath(t): p for p in staged
+                           if (t := self._targets[p].staged) is not None}
             self.rollback()
-            if value is not None and where is not None:
-                _name_the_file(value, where)
+            if value is not None:
+                _name_the_file(value, where, temporaries)
 
     def _collect_staging_folders(self) -> None:
         for staging, folder in self._staging_folders:

@@ -341,3 +341,9 @@ def test_a_full_disk_names_the_output_being_written(tmp_path: Path) -> None:
         handle.write(b"{")
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
     assert caught.value.filename == str(tmp_path / "c.json")
+    # a writer that opened the hidden temporary by its name: the output is named
+    plan = OutputPlan(overwrite=False, inputs=[])
+    with pytest.raises(OSError) as caught, plan:
+        staged = plan.stage(plan.add(tmp_path / "d.mcap"))
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(staged))
+    assert caught.value.filename == str(tmp_path / "d.mcap")
