@@ -129,17 +129,16 @@ class InputDomain:
         Shortest and longest hand trajectory, s.
     extent : (float, float)
         Smallest and largest bounding-box diagonal of the hand path, in :attr:`units`.
-    reach : tuple of float, or None
+    reach : tuple of float
         The smallest extent any training recording had reached by each of
-        :data:`REACH_TIMES`, in :attr:`units` (None: smaller inputs are not
-        checked).
+        :data:`REACH_TIMES`, in :attr:`units`.
     """
 
     modality: str
     streams: tuple[str, ...]
     duration_s: tuple[float, float]
     extent: tuple[float, float]
-    reach: tuple[float, ...] | None = None
+    reach: tuple[float, ...]
 
     @property
     def units(self) -> str:
@@ -222,8 +221,6 @@ class InputDomain:
         """The first elapsed time by which the input covered less than
         1 / :data:`SMALL_FACTOR` of the least a training recording had: (time,
         the input's extent, the training's); None when there is none."""
-        if self.reach is None:
-            return None
         for when, seen, least in zip(REACH_TIMES, reach, self.reach, strict=True):
             if when > duration:
                 break
@@ -232,12 +229,9 @@ class InputDomain:
         return None
 
     def to_dict(self) -> dict[str, Any]:
-        data: dict[str, Any] = {
-            "modality": self.modality, "units": self.units, "streams": list(self.streams),
-            "duration_s": list(self.duration_s), "extent": list(self.extent)}
-        if self.reach is not None:
-            data["reach"] = {"t": list(REACH_TIMES), "extent": list(self.reach)}
-        return data
+        return {"modality": self.modality, "units": self.units, "streams": list(self.streams),
+                "duration_s": list(self.duration_s), "extent": list(self.extent),
+                "reach": {"t": list(REACH_TIMES), "extent": list(self.reach)}}
 
     @classmethod
     def from_dict(cls, data: Any, source: str, where: str = "input") -> InputDomain:

@@ -224,7 +224,7 @@ def _start_worker(shared: Any) -> None:
     The terminal sends SIGINT to the whole process group; the parent stops the
     workers itself (:func:`_stop`), so a worker ignores it rather than print a
     traceback of its own (it is already ignored when the process was started
-    from the main thread, see :func:`_interrupts_ignored`).
+    from the main thread, see :func:`_interrupts_held`).
     """
     import signal
 
@@ -389,7 +389,7 @@ def _pool_map(task: Callable[..., R], items: Iterable[T], processes: int, shared
     try:
         source = iter(items)
         # the first submissions start the processes: they inherit an ignored SIGINT
-        with _interrupts_ignored():
+        with _interrupts_held():
             pending.extend(pool.submit(_pool_task, task, item)
                            for item in islice(source, window))
         while pending:
@@ -410,7 +410,7 @@ def _pool_map(task: Callable[..., R], items: Iterable[T], processes: int, shared
 
 
 @contextlib.contextmanager
-def _interrupts_ignored() -> Iterator[None]:
+def _interrupts_held() -> Iterator[None]:
     """SIGINT held back while worker processes are started, so that they start
     without it (a Ctrl-C while a worker still imports would print its traceback),
     and acted on once they have: a Ctrl-C then stops the run (:func:`_stop`)
@@ -447,9 +447,7 @@ def _interrupts_ignored() -> Iterator[None]:
         signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # a pending one is noted now
         signal.signal(signal.SIGINT, previous)
     if noted and previous is not signal.SIG_IGN:
-        if callable(previous):
-            previous(signal.SIGINT, None)  # Python's default raises KeyboardInterrupt
-        raise KeyboardInterrupt
+        raise KeyboardInterrupt  # what the command's own handler does with a Ctrl-C
 
 
 def _stop(pool: ProcessPoolExecutor, pending: deque[Future[Any]],

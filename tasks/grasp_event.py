@@ -231,7 +231,7 @@ def grasp_frame(
     object_center = corners.mean(axis=1)
     seen = np.flatnonzero(np.isfinite(object_center).all(axis=1))
     if seen.size == 0:
-        return _hand_stop(center, hand_size, slow)
+        return hand_stop_frame(center, box, config)
     # the outlines of the frames where the object was seen are all finite: the
     # plain median (np.nanmedian of so few values imports numpy.ma, 8 ms of start-up)
     size = float(np.median(outline_size(corners[seen])))
@@ -284,7 +284,18 @@ def hand_stop_frame(hand_center: np.ndarray, hand_box: np.ndarray,
     if len(center) == 0:
         return None
     hand_size = np.sqrt(np.abs(box[:, 2] * box[:, 3]))
-    return _hand_stop(center, hand_size, _slow(center, hand_size, config))
+    valid = np.flatnonzero(np.isfinite(center).all(axis=1))
+    if valid.size == 0:
+        return None
+    distance = np.hypot(*(center - center[valid[0]]).T)
+    farthest = float(np.max(distance[valid]))
+    if farthest <= 0:
+        return None
+    with np.errstate(invalid="ignore"):
+        out = distance >= HAND_STOP_REACH * farthest
+    stops = np.flatnonzero(_slow(center, hand_size, config) & out
+                           & _reached(center, hand_size, SPEED_FRAMES, REACH_HAND_SIZES))
+    return int(stops[0]) if stops.size else None
 
 
 def _slow(center: np.ndarray, hand_size: np.ndarray, config: GraspConfig) -> np.ndarray:
@@ -295,22 +306,6 @@ def _slow(center: np.ndarray, hand_size: np.ndarray, config: GraspConfig) -> np.
         limit = config.max_speed_hand_sizes * hand_size
         return (_speed(center, SPEED_FRAMES) <= limit) & \
             (_speed_after(center, SETTLE_FRAMES) <= SETTLE_SPEED_FACTOR * limit)
-
-
-def _hand_stop(center: np.ndarray, hand_size: np.ndarray, slow: np.ndarray) -> int | None:
-    """:func:`hand_stop_frame` given the per-frame slow test."""
-    valid = np.flatnonzero(np.isfinite(center).all(axis=1))
-    if valid.size == 0:
-        return None
-    distance = np.hypot(*(center - center[valid[0]]).T)
-    farthest = float(np.max(distance[valid]))
-    if farthest <= 0:
-        return None
-    with np.errstate(invalid="ignore"):
-        out = distance >= HAND_STOP_REACH * farthest
-    stops = np.flatnonzero(slow & out & _reached(center, hand_size, SPEED_FRAMES,
-                                                  REACH_HAND_SIZES))
-    return int(stops[0]) if stops.size else None
 
 
 def camera_phases(camera: CameraStream, config: GraspConfig = GraspConfig()
